@@ -1,0 +1,63 @@
+//! The core's one error type.
+//!
+//! Every variant carries the numbers a user needs to act on it: which field of the
+//! spec, which harmonic or pivot, what residual. The service maps these to
+//! problem+json responses; the CLI prints them.
+
+use thiserror::Error;
+
+/// Errors of the numerical core.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum CoreError {
+    /// The spec is malformed or physically invalid. `field` is a JSON path such as
+    /// `laminate[1].plies[0].thickness`.
+    #[error("{field}: {message}")]
+    InvalidSpec { field: String, message: String },
+
+    /// The grid would need more memory than the configured budget.
+    #[error("grid: {n_phi} x {n_xi} needs about {needed_mib} MiB for the {route} route, over the budget of {budget_mib} MiB")]
+    GridTooLarge {
+        n_phi: usize,
+        n_xi: usize,
+        route: &'static str,
+        needed_mib: u64,
+        budget_mib: u64,
+    },
+
+    /// The supports leave a rigid-body motion free and the load has a component
+    /// along it, so no static equilibrium exists.
+    #[error("supports: the shell is free to {motion}, and the load has a net {what} of {amount:.6e} along it that no support reacts; fix more degrees of freedom at a bead or balance the load")]
+    Unrestrained {
+        motion: String,
+        what: &'static str,
+        amount: f64,
+    },
+
+    /// The stiffness matrix is singular beyond the rigid-body motions we know of.
+    #[error("stiffness is singular at harmonic {harmonic} (pivot {pivot} of size {size:.3e}); the supports or the laminate leave a mechanism")]
+    Singular {
+        harmonic: usize,
+        pivot: usize,
+        size: f64,
+    },
+
+    /// The direct sparse factorization failed.
+    #[error("sparse factorization failed: {0}")]
+    Factorization(String),
+
+    /// The caller asked the solve to stop.
+    #[error("cancelled at {stage}")]
+    Cancelled { stage: String },
+}
+
+impl CoreError {
+    /// Shorthand for an [`CoreError::InvalidSpec`].
+    pub fn spec(field: impl Into<String>, message: impl Into<String>) -> Self {
+        CoreError::InvalidSpec {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, CoreError>;

@@ -1,0 +1,97 @@
+//! Nodes and half stations of the meridian, and what the scheme needs at each.
+
+use crate::core::circumferential::Circumferential;
+use crate::core::grid::Grid;
+use crate::core::laminate::Laminate;
+use crate::core::tire::Tire;
+
+/// A meridian node (exact geometry of the curve).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    pub s: f64,
+    pub r: f64,
+    pub z: f64,
+    pub theta: f64,
+    pub kappa1: f64,
+    /// Tributary length: half the chords on either side.
+    pub ell: f64,
+    /// Index into `Mesh::laminates`.
+    pub laminate: usize,
+}
+
+impl Node {
+    pub fn tangent(&self) -> [f64; 2] {
+        [self.theta.cos(), self.theta.sin()]
+    }
+    pub fn normal(&self) -> [f64; 2] {
+        [self.theta.sin(), -self.theta.cos()]
+    }
+}
+
+/// A half station: the chord between nodes `i` and `i + 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Half {
+    /// Arc length at the middle of the chord.
+    pub s: f64,
+    /// Mean radius of the chord's ends.
+    pub r: f64,
+    pub z: f64,
+    /// Chord length.
+    pub ell: f64,
+    /// Chord direction (cos, sin) from the r axis.
+    pub tangent: [f64; 2],
+    pub laminate: usize,
+}
+
+impl Half {
+    pub fn normal(&self) -> [f64; 2] {
+        [self.tangent[1], -self.tangent[0]]
+    }
+}
+
+/// The discretised meridian with its circumferential operators.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    pub grid: Grid,
+    pub length: f64,
+    pub nodes: Vec<Node>,
+    pub halves: Vec<Half>,
+    pub laminates: Vec<Laminate>,
+    pub circ: Circumferential,
+}
+
+impl Mesh {
+    pub fn new(tire: &Tire, grid: Grid) -> Self {
+        let n = grid.n_phi;
+        let length = tire.meridian.length();
+        let h = length / (n - 1) as f64;
+        let laminates: Vec<Laminate> = tire.laminate.regions().iter().map(|r| r.2.clone()).collect();
+        let region = |s: f64| tire.laminate.region_index(s / length);
+        let mut nodes: Vec<Node> = (0..n)
+            .map(|i| {
+                let s = if i == n - 1 { length } else { h * i as f64 };
+                let p = tire.meridian.at(s);
+                Node { s, r: p.r, z: p.z, theta: p.theta, kappa1: p.kappa1, ell: 0.0, laminate: region(s) }
+            })
+            .collect();
+        let halves: Vec<Half> = (0..n - 1)
+            .map(|i| {
+                let (a, b) = (&nodes[i], &nodes[i + 1]);
+                let (dr, dz) = (b.r - a.r, b.z - a.z);
+                let ell = dr.hypot(dz);
+                let s = 0.5 * (a.s + b.s);
+                Half { s, r: 0.5 * (a.r + b.r), z: 0.5 * (a.z + b.z), ell, tangent: [dr / ell, dz / ell], laminate: region(s) }
+            })
+            .collect();
+        for i in 0..n {
+            let left = if i > 0 { halves[i - 1].ell } else { 0.0 };
+            let right = if i + 1 < n { halves[i].ell } else { 0.0 };
+            nodes[i].ell = 0.5 * (left + right);
+        }
+        Self { grid, length, nodes, halves, laminates, circ: Circumferential::new(grid.n_xi) }
+    }
+
+    pub fn n_dof(&self) -> usize {
+        self.grid.dofs_per_station()
+    }
+}

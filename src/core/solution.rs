@@ -1,0 +1,291 @@
+//! What a solve returns: displacements, strains, resultants, ply stresses, bead
+//! reactions, and the two checks every solution carries.
+//!
+//! Fields are kept as circumferential harmonics (`Spectrum`), so an axisymmetric
+//! answer is one meridian profile, and synthesised on the grid only when asked.
+//!
+//! Nodal values: membrane strains are the mean of the two adjacent half stations
+//! (linear extrapolation at the beads); curvature changes are nodal already;
+//! `N = A eps + B K` and `M = B eps + D K` with the node's laminate; the transverse
+//! shears come from moment equilibrium (paper eq. 7, lines 4-5, with `A = 1`,
+//! `B = r`):
+//!
+//! ```text
+//!   Q_phi = [ (r M_phi)' + M_phixi,xi - cos(theta) M_xi ] / r
+//!   Q_xi  = [ (r M_phixi)' + M_xi,xi + cos(theta) M_phixi ] / r
+//! ```
+//!
+//! with second-order differences along the meridian.
+
+use crate::core::error::Result;
+use crate::core::laminate::PlyStress;
+use crate::core::loads::load_vector;
+use crate::core::shell::form::Form;
+use crate::core::shell::{dof, rot_end, Mesh, ROT_START};
+use crate::core::solve::{rigid, System};
+use crate::core::spectrum::Spectrum;
+use crate::core::tire::Loads;
+use num_complex::Complex64;
+
+/// Quantities kept at every node, in this order.
+pub const QUANTITIES: [&str; 20] = [
+    "u", "v", "w", "eps_phi", "eps_xi", "gamma_phixi", "k_phi", "k_xi", "k_phixi", "n_phi", "n_xi", "n_phixi", "m_phi", "m_xi", "m_phixi", "q_phi", "q_xi",
+    "u_r", "u_z", "rotation",
+];
+
+/// Index of a quantity in [`QUANTITIES`].
+pub fn quantity(name: &str) -> usize {
+    QUANTITIES.iter().position(|q| *q == name).unwrap_or_else(|| panic!("unknown quantity {name}"))
+}
+
+/// Force and moment about the origin in Cartesian axes: x, y across the axis (x at
+/// xi = 0), z along it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Wrench {
+    pub force: [f64; 3],
+    pub moment: [f64; 3],
+}
+
+impl Wrench {
+    fn add(&self, o: &Wrench) -> Wrench {
+        Wrench { force: [0, 1, 2].map(|k| self.force[k] + o.force[k]), moment: [0, 1, 2].map(|k| self.moment[k] + o.moment[k]) }
+    }
+    fn norms(&self) -> (f64, f64) {
+        let n = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        (n(&self.force), n(&self.moment))
+    }
+}
+
+/// Global equilibrium: applied load against bead reactions.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Equilibrium {
+    pub applied: Wrench,
+    /// Reactions the supports exert on the shell, per bead.
+    pub start_bead: Wrench,
+    pub end_bead: Wrench,
+    /// |applied + reactions| / (|applied| + |start| + |end|), forces and moments
+    /// separately, the larger of the two.
+    pub error: f64,
+}
+
+/// A solved load case.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub loads: Spectrum,
+    pub displacements: Spectrum,
+    /// `K q - f` on the supported unknowns (zero elsewhere): what the rim exerts.
+    pub reactions: Spectrum,
+    /// `|K q - f| / |f|` over the unsupported unknowns (Parseval-weighted harmonics).
+    pub residual: f64,
+    pub equilibrium: Equilibrium,
+    /// Node fields as harmonics: quantity `k` of node `i` at index `k * n_phi + i`.
+    pub fields: Spectrum,
+}
+
+fn eval(form: &Form, q: &[Complex64], d: &[Complex64; 3]) -> Complex64 {
+    form.0.iter().map(|&(p, o, c)| q[p] * d[o as usize] * c).sum()
+}
+
+/// Cartesian wrench of a per-station force vector given as harmonics, restricted to `mask`.
+fn wrench(mesh: &Mesh, f: &Spectrum, mask: &dyn Fn(usize) -> bool) -> Wrench {
+    let n = f.n_xi as f64;
+    let dotm = |rho: &[Complex64], x: &[Complex64], conj: bool| -> Complex64 {
+        rho.iter().zip(x).enumerate().filter(|(p, _)| mask(*p)).map(|(_, (r, v))| r * if conj { v.conj() } else { *v }).sum()
+    };
+    let mut w = Wrench::default();
+    if let Some(f0) = f.harmonics.get(&0) {
+        let b = rigid::basis(mesh, 0);
+        w.force[2] = n * dotm(&b[0].0, f0, false).re;
+        w.moment[2] = n * dotm(&b[1].0, f0, false).re;
+    }
+    if let Some(f1) = f.harmonics.get(&1) {
+        if f.n_xi >= 3 {
+            let b = rigid::basis(mesh, 1);
+            let (s, t) = (dotm(&b[0].0, f1, true), dotm(&b[1].0, f1, true));
+            let mi = Complex64::new(0.0, -1.0);
+            w.force[0] = n * s.re;
+            w.force[1] = n * (mi * s).re;
+            w.moment[0] = n * t.re;
+            w.moment[1] = n * (mi * t).re;
+        }
+    }
+    w
+}
+
+impl Solution {
+    /// Solves `loads` with a built system and post-processes the answer.
+    pub fn solve(system: &System, loads: &Loads) -> Result<Self> {
+        let f = load_vector(&system.mesh, loads);
+        let q = system.solve(&f)?;
+        Ok(Self::from_displacements(system, f, q))
+    }
+
+    /// Post-processes displacements `q` under loads `f`.
+    pub fn from_displacements(system: &System, f: Spectrum, q: Spectrum) -> Self {
+        let mesh = &system.mesh;
+        let nd = mesh.n_dof();
+        let mut fixed_mask = vec![false; nd];
+        for &d in &system.fixed {
+            fixed_mask[d] = true;
+        }
+        let mut reactions = Spectrum::zero(f.n_xi, nd);
+        let (mut res2, mut f2) = (0.0f64, 0.0f64);
+        let zero = vec![Complex64::default(); nd];
+        let harmonics: std::collections::BTreeSet<usize> = f.harmonics.keys().chain(q.harmonics.keys()).copied().collect();
+        for &n in &harmonics {
+            let qn = q.harmonics.get(&n).unwrap_or(&zero);
+            let fn_ = f.harmonics.get(&n).unwrap_or(&zero);
+            let kq = system.harmonics[n].mul_vec(qn);
+            let w = q.weight(n);
+            let mut rn = vec![Complex64::default(); nd];
+            for p in 0..nd {
+                let r = kq[p] - fn_[p];
+                if fixed_mask[p] {
+                    rn[p] = r;
+                } else {
+                    res2 += w * r.norm_sqr();
+                    f2 += w * fn_[p].norm_sqr();
+                }
+            }
+            if rn.iter().any(|x| *x != Complex64::default()) {
+                reactions.harmonics.insert(n, rn);
+            }
+        }
+        let residual = if f2 > 0.0 { (res2 / f2).sqrt() } else { res2.sqrt() };
+        let n_phi = mesh.grid.n_phi;
+        let start_mask = |p: usize| p == ROT_START || (dof(0, 0)..=dof(0, 2)).contains(&p);
+        let end_mask = |p: usize| p == rot_end(n_phi) || (dof(n_phi - 1, 0)..=dof(n_phi - 1, 2)).contains(&p);
+        let applied = wrench(mesh, &f, &|_| true);
+        let start_bead = wrench(mesh, &reactions, &start_mask);
+        let end_bead = wrench(mesh, &reactions, &end_mask);
+        let total = applied.add(&start_bead).add(&end_bead);
+        let (a, s, e, t) = (applied.norms(), start_bead.norms(), end_bead.norms(), total.norms());
+        let rel = |num: f64, den: f64| if den > 0.0 { num / den } else { num };
+        let error = rel(t.0, a.0 + s.0 + e.0).max(rel(t.1, a.1 + s.1 + e.1));
+        let fields = node_fields(system, &q);
+        Self { loads: f, displacements: q, reactions, residual, equilibrium: Equilibrium { applied, start_bead, end_bead, error }, fields }
+    }
+
+    pub fn n_phi(&self) -> usize {
+        self.fields.n_dof / QUANTITIES.len()
+    }
+
+    /// Quantity `name` along the meridian at angle `xi`.
+    pub fn profile(&self, name: &str, xi: f64) -> Vec<f64> {
+        let (k, n) = (quantity(name), self.n_phi());
+        (0..n).map(|i| self.fields.value_at(k * n + i, xi)).collect()
+    }
+
+    /// Every quantity on the whole grid: `grid[j][k * n_phi + i]`.
+    pub fn grid_fields(&self) -> Vec<f64> {
+        self.fields.to_grid()
+    }
+
+    /// Bead reaction per unit circumferential length at angle `xi`: (meridional,
+    /// circumferential, normal) force and the meridional moment, at each bead.
+    pub fn bead_reactions(&self, mesh: &Mesh, xi: f64) -> [[f64; 4]; 2] {
+        let n_phi = mesh.grid.n_phi;
+        let dxi = mesh.circ.dxi;
+        let mut out = [[0.0; 4]; 2];
+        for (b, (node, rot)) in [(0, ROT_START), (n_phi - 1, rot_end(n_phi))].into_iter().enumerate() {
+            let per_length = 1.0 / (mesh.nodes[node].r * dxi);
+            for c in 0..3 {
+                out[b][c] = self.reactions.value_at(dof(node, c), xi) * per_length;
+            }
+            out[b][3] = self.reactions.value_at(rot, xi) * per_length;
+        }
+        out
+    }
+
+    /// Stresses at the bottom, middle and top of every ply at node `i`, angle `xi`.
+    pub fn ply_stresses(&self, mesh: &Mesh, i: usize, xi: f64) -> Vec<[PlyStress; 3]> {
+        let n = self.n_phi();
+        let at = |name: &str| self.fields.value_at(quantity(name) * n + i, xi);
+        let eps = [at("eps_phi"), at("eps_xi"), at("gamma_phixi")];
+        let kap = [at("k_phi"), at("k_xi"), at("k_phixi")];
+        mesh.laminates[mesh.nodes[i].laminate]
+            .plies_list()
+            .iter()
+            .map(|p| [p.z_bottom, 0.5 * (p.z_bottom + p.z_top), p.z_top].map(|z| p.stress(&eps, &kap, z)))
+            .collect()
+    }
+}
+
+/// Nodal fields of displacements `q`, harmonic by harmonic.
+fn node_fields(system: &System, q: &Spectrum) -> Spectrum {
+    let mesh = &system.mesh;
+    let forms = &system.operator.forms;
+    let n_phi = mesh.grid.n_phi;
+    let nq = QUANTITIES.len();
+    let mut out = Spectrum::zero(q.n_xi, nq * n_phi);
+    for (&n, qn) in &q.harmonics {
+        let d = mesh.circ.op_symbols(n);
+        let mut v = vec![Complex64::default(); nq * n_phi];
+        let mut put = |k: usize, i: usize, x: Complex64| v[k * n_phi + i] = x;
+        let half_eps: Vec<[Complex64; 3]> = forms.halves.iter().map(|h| [0, 1, 2].map(|c| eval(&h.membrane[c], qn, &d))).collect();
+        let half_rot: Vec<Complex64> = forms.halves.iter().map(|h| eval(&h.phi1, qn, &d)).collect();
+        let nh = half_eps.len();
+        let mut res = vec![[Complex64::default(); 6]; n_phi];
+        for i in 0..n_phi {
+            let node = &mesh.nodes[i];
+            let eps: [Complex64; 3] = if i == 0 {
+                [0, 1, 2].map(|c| half_eps[0][c] * 1.5 - half_eps[1.min(nh - 1)][c] * 0.5)
+            } else if i == n_phi - 1 {
+                [0, 1, 2].map(|c| half_eps[nh - 1][c] * 1.5 - half_eps[nh.saturating_sub(2)][c] * 0.5)
+            } else {
+                [0, 1, 2].map(|c| (half_eps[i - 1][c] + half_eps[i][c]) * 0.5)
+            };
+            let rot = if i == 0 {
+                qn[ROT_START]
+            } else if i == n_phi - 1 {
+                qn[rot_end(n_phi)]
+            } else {
+                (half_rot[i - 1] + half_rot[i]) * 0.5
+            };
+            let kap: [Complex64; 3] = [0, 1, 2].map(|c| eval(&forms.curvature[i][c], qn, &d));
+            let abd = mesh.laminates[node.laminate].abd();
+            let e6 = [eps[0], eps[1], eps[2], kap[0], kap[1], kap[2]];
+            for r in 0..6 {
+                res[i][r] = (0..6).map(|c| e6[c] * abd[r][c]).sum();
+            }
+            let (t, nn) = (node.tangent(), node.normal());
+            let (u, vv, w) = (qn[dof(i, 0)], qn[dof(i, 1)], qn[dof(i, 2)]);
+            for (k, x) in [u, vv, w].into_iter().enumerate() {
+                put(k, i, x);
+            }
+            for c in 0..3 {
+                put(3 + c, i, eps[c]);
+                put(6 + c, i, kap[c]);
+            }
+            for c in 0..6 {
+                put(9 + c, i, res[i][c]);
+            }
+            put(17, i, u * t[0] + w * nn[0]);
+            put(18, i, u * t[1] + w * nn[1]);
+            put(19, i, rot);
+        }
+        // Transverse shears from moment equilibrium.
+        let deriv = |f: &dyn Fn(usize) -> Complex64, i: usize| -> Complex64 {
+            let h = mesh.length / (n_phi - 1) as f64;
+            if i == 0 {
+                (f(0) * -3.0 + f(1) * 4.0 - f(2)) / (2.0 * h)
+            } else if i == n_phi - 1 {
+                (f(i) * 3.0 - f(i - 1) * 4.0 + f(i - 2)) / (2.0 * h)
+            } else {
+                (f(i + 1) - f(i - 1)) / (2.0 * h)
+            }
+        };
+        for i in 0..n_phi {
+            let node = &mesh.nodes[i];
+            let c = node.theta.cos();
+            let r_m_phi = |k: usize| res[k][3] * mesh.nodes[k].r;
+            let r_m_tw = |k: usize| res[k][5] * mesh.nodes[k].r;
+            let q_phi = (deriv(&r_m_phi, i) + d[1] * res[i][5] - res[i][4] * c) / node.r;
+            let q_xi = (deriv(&r_m_tw, i) + d[1] * res[i][4] + res[i][5] * c) / node.r;
+            v[15 * n_phi + i] = q_phi;
+            v[16 * n_phi + i] = q_xi;
+        }
+        out.harmonics.insert(n, v);
+    }
+    out
+}

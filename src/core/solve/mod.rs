@@ -1,0 +1,137 @@
+//! Solving the discrete equations: one assembled system, two routes that agree.
+//!
+//! [`System`] is the value the service caches: the mesh, the stiffness operator,
+//! the harmonic stiffness matrices and a factorization by the chosen route. It is
+//! built once per (tire, grid, route) and then answers any number of load cases by
+//! back-substitution.
+//!
+//! - [`Route::Fourier`]: the geometry is axisymmetric, so every harmonic
+//!   `e^{i n xi}` decouples into a banded meridian system `K_n` (see
+//!   `circumferential`); one banded LU per harmonic.
+//! - [`Route::Direct`]: the paper's method, the whole (phi, xi) grid as one sparse
+//!   system, factorized by faer's sparse LU.
+//!
+//! Both solve exactly the same equations and both answers go through the same checks:
+//! the relative residual `|K q - f| / |f|` over the unknowns that are not supported,
+//! and global equilibrium of the bead reactions against the applied load.
+
+pub mod band;
+pub mod direct;
+pub mod fourier;
+pub mod rigid;
+
+use crate::core::error::{CoreError, Result};
+use crate::core::grid::{Grid, Route};
+use crate::core::progress::Progress;
+use crate::core::shell::{dof, rot_end, Mesh, Operator, ROT_START};
+use crate::core::spectrum::Spectrum;
+use crate::core::tire::{Supports, Tire};
+use band::Band;
+use num_complex::Complex64;
+use rigid::FreeMode;
+
+/// The unknowns the supports fix, the same at every station.
+pub fn fixed_dofs(supports: &Supports, n_phi: usize) -> Vec<usize> {
+    let mut fixed = Vec::new();
+    for (end, node, rot) in [(&supports.start, 0, ROT_START), (&supports.end, n_phi - 1, rot_end(n_phi))] {
+        if end.rotation {
+            fixed.push(rot);
+        }
+        for (c, on) in [end.u, end.v, end.w].into_iter().enumerate() {
+            if on {
+                fixed.push(dof(node, c));
+            }
+        }
+    }
+    fixed.sort_unstable();
+    fixed
+}
+
+/// A factorization by one of the two routes.
+#[derive(Debug)]
+pub enum Factor {
+    Fourier(fourier::FourierFactor),
+    Direct(direct::DirectFactor),
+}
+
+/// An assembled, factorized shell ready for load cases.
+#[derive(Debug)]
+pub struct System {
+    pub mesh: Mesh,
+    pub operator: Operator,
+    pub route: Route,
+    /// Fixed unknowns of every station.
+    pub fixed: Vec<usize>,
+    /// Rigid motions the supports leave free, harmonics 0 and 1.
+    pub free_modes: Vec<FreeMode>,
+    /// `K_n` for every harmonic, unconstrained (reactions and residuals use them).
+    pub harmonics: Vec<Band<Complex64>>,
+    pub factor: Factor,
+}
+
+impl System {
+    /// Assembles and factorizes the shell of `tire` on `grid`.
+    pub fn build(tire: &Tire, grid: Grid, route: Route, progress: &mut dyn Progress) -> Result<Self> {
+        let mesh = Mesh::new(tire, grid);
+        let operator = Operator::new(&mesh);
+        let fixed = fixed_dofs(&tire.supports, grid.n_phi);
+        let free_modes: Vec<FreeMode> = (0..=1.min(grid.harmonics() - 1)).flat_map(|n| rigid::free_modes(&mesh, n, &fixed)).collect();
+        let harmonics: Vec<Band<Complex64>> = (0..grid.harmonics()).map(|n| operator.harmonic(&mesh, n)).collect();
+        let factor = match route {
+            Route::Fourier => Factor::Fourier(fourier::FourierFactor::new(&harmonics, &fixed, &free_modes, progress)?),
+            Route::Direct => Factor::Direct(direct::DirectFactor::new(&mesh, &operator, &fixed, &free_modes, progress)?),
+        };
+        Ok(Self { mesh, operator, route, fixed, free_modes, harmonics, factor })
+    }
+
+    pub fn grid(&self) -> Grid {
+        self.mesh.grid
+    }
+
+    /// Bytes this system holds (for cache budgets).
+    pub fn bytes(&self) -> usize {
+        let band = |b: &Band<Complex64>| b.n * (2 * b.kb + 1) * 16;
+        let k: usize = self.harmonics.iter().map(band).sum();
+        let m = self.operator.m.iter().flatten().map(|b| b.n * (2 * b.kb + 1) * 8).sum::<usize>();
+        k + m + match &self.factor {
+            Factor::Fourier(f) => f.bytes(),
+            Factor::Direct(d) => d.bytes(),
+        }
+    }
+
+    /// Solves for the displacements under the load vector `f`.
+    ///
+    /// Fails with [`CoreError::Unrestrained`] when the load has a component along a
+    /// rigid motion the supports leave free.
+    pub fn solve(&self, f: &Spectrum) -> Result<Spectrum> {
+        self.check_equilibrated(f)?;
+        let mut q = match &self.factor {
+            Factor::Fourier(fac) => fac.solve(f, &self.fixed),
+            Factor::Direct(fac) => fac.solve(f, &self.mesh),
+        };
+        for m in &self.free_modes {
+            if let Some(h) = q.harmonics.get_mut(&m.harmonic) {
+                rigid::project_out(h, std::slice::from_ref(m));
+            }
+        }
+        Ok(q)
+    }
+
+    fn check_equilibrated(&self, f: &Spectrum) -> Result<()> {
+        for m in &self.free_modes {
+            let Some(h) = f.harmonics.get(&m.harmonic) else { continue };
+            let norm_f = h.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            let along: Complex64 = m.vector.iter().zip(h).map(|(x, y)| x.conj() * y).sum();
+            if along.norm() > 1e-9 * norm_f {
+                // Net generalised force: n_xi |rho^H F_n| for a unit-amplitude motion.
+                let unit = m.vector.iter().map(|x| x.norm()).fold(0.0, f64::max);
+                return Err(CoreError::Unrestrained {
+                    motion: m.motion.to_string(),
+                    what: m.what,
+                    amount: f.n_xi as f64 * along.norm() / unit.max(f64::MIN_POSITIVE),
+                });
+            }
+        }
+        Ok(())
+    }
+}
