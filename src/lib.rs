@@ -1,2 +1,4 @@
 pub mod core;
 pub mod plot;
+pub mod report;
+pub mod spec;
