@@ -1,4 +1,6 @@
+pub mod cli;
 pub mod core;
+pub mod figures;
 pub mod plot;
 pub mod report;
 pub mod spec;

@@ -1,1 +1,22 @@
-fn main() {}
+//! The `carcass` command: `solve` one spec, or `serve` the HTTP API.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(name = "carcass", version, about = "Shell-theory tire model: solver and HTTP service")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Solve one tire spec and print a summary (or JSON), optionally writing fields and plots.
+    Solve(carcass::cli::SolveArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Solve(args) => carcass::cli::run(args),
+    }
+}

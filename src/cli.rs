@@ -1,0 +1,195 @@
+//! `carcass solve`: one solve from the command line, with a table, files and plots.
+
+use crate::core::grid::{Grid, Route};
+use crate::core::progress::Silent;
+use crate::core::solution::{Solution, QUANTITIES};
+use crate::core::solve::System;
+use crate::figures::inflation_figures;
+use crate::report::{Detail, SolveReport};
+use crate::spec::{RouteSpec, TireSpec};
+use anyhow::{bail, Context};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `carcass solve`.
+#[derive(Debug, clap::Args)]
+pub struct SolveArgs {
+    /// Tire spec (JSON).
+    pub spec: PathBuf,
+    /// Inflation pressure in the spec's units (overrides the spec's loads.pressure).
+    #[arg(long)]
+    pub pressure: Option<f64>,
+    /// Grid as N_PHIxN_XI, e.g. 61x180 (overrides the spec's grid).
+    #[arg(long)]
+    pub grid: Option<String>,
+    /// Solution route.
+    #[arg(long, value_enum, default_value = "fourier")]
+    pub route: RouteArg,
+    /// Directory for fields (JSON, CSV) and plots (SVG).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the result as JSON (the service's schema) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Detail of the JSON printed with --json.
+    #[arg(long, value_enum, default_value = "summary")]
+    pub detail: DetailArg,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum RouteArg {
+    Fourier,
+    Direct,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum DetailArg {
+    Summary,
+    Profile,
+    Full,
+}
+
+/// Parses "61x180".
+pub fn parse_grid(s: &str) -> anyhow::Result<Grid> {
+    let Some((a, b)) = s.split_once(['x', 'X']) else { bail!("--grid: expected N_PHIxN_XI such as 61x180, got {s:?}") };
+    let n_phi: usize = a.trim().parse().with_context(|| format!("--grid: {a:?} is not a whole number"))?;
+    let n_xi: usize = b.trim().parse().with_context(|| format!("--grid: {b:?} is not a whole number"))?;
+    Ok(Grid::new(n_phi, n_xi, "--grid")?)
+}
+
+/// Memory budget of a CLI solve.
+const CLI_BUDGET: u64 = 8 << 30;
+
+pub fn run(args: SolveArgs) -> anyhow::Result<()> {
+    let bytes = std::fs::read(&args.spec).with_context(|| format!("reading {}", args.spec.display()))?;
+    let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
+    let mut tire = spec.validate().map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
+    if let Some(p) = args.pressure {
+        if !p.is_finite() {
+            bail!("--pressure must be a finite number");
+        }
+        tire.loads.pressure = p;
+    }
+    let grid = match &args.grid {
+        Some(g) => parse_grid(g)?,
+        None => spec.grid()?,
+    };
+    let route: Route = match args.route {
+        RouteArg::Fourier => RouteSpec::Fourier,
+        RouteArg::Direct => RouteSpec::Direct,
+    }
+    .into();
+    grid.check_budget(route, CLI_BUDGET)?;
+    let t0 = Instant::now();
+    let system = System::build(&tire, grid, route, &mut Silent)?;
+    let t_build = t0.elapsed();
+    let sol = Solution::solve(&system, &tire.loads)?;
+    let t_solve = t0.elapsed() - t_build;
+    let detail = match args.detail {
+        DetailArg::Summary => Detail::Summary,
+        DetailArg::Profile => Detail::Profile,
+        DetailArg::Full => Detail::Full,
+    };
+    let pressure = tire.loads.pressure;
+    if args.json {
+        let report = SolveReport::new(&system, tire.units, pressure, &sol, detail);
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        let report = SolveReport::new(&system, tire.units, pressure, &sol, Detail::Summary);
+        print!("{}", table(&spec, &report, t_build.as_secs_f64(), t_solve.as_secs_f64()));
+    }
+    if let Some(dir) = &args.out {
+        write_outputs(dir, &system, &sol, tire.units, pressure)?;
+        if !args.json {
+            println!("wrote fields and plots to {}", dir.display());
+        }
+    }
+    Ok(())
+}
+
+fn table(spec: &TireSpec, r: &SolveReport, t_build: f64, t_solve: f64) -> String {
+    let u = &r.units;
+    let mut s = String::new();
+    let name = spec.name.as_deref().unwrap_or("(unnamed tire)");
+    let _ = writeln!(s, "{name}");
+    let _ = writeln!(s, "  grid {} x {}, route {:?}, pressure {} {}", r.grid.n_phi, r.grid.n_xi, r.route, r.pressure, u.pressure);
+    let _ = writeln!(s, "  factorize {:.3} ms, solve {:.3} ms", 1e3 * t_build, 1e3 * t_solve);
+    let _ = writeln!(s);
+    let _ = writeln!(s, "  {:<28} {:>14}  {}", "quantity", "value", "unit / where");
+    let row = |s: &mut String, k: &str, v: f64, unit: &str| {
+        let _ = writeln!(s, "  {k:<28} {v:>14.6e}  {unit}");
+    };
+    row(&mut s, "crown growth", r.summary.crown_growth, &u.length);
+    row(&mut s, "section width growth", r.summary.section_width_growth, &u.length);
+    for (name, p) in &r.summary.peaks {
+        let unit = match name.as_str() {
+            "u" | "v" | "w" => u.length.clone(),
+            n if n.starts_with("eps") || n.starts_with("gamma") => "-".into(),
+            n if n.starts_with("k_") => format!("1/{}", u.length),
+            n if n.starts_with("n_") => u.force_per_length.clone(),
+            _ => u.moment_per_length.clone(),
+        };
+        row(&mut s, &format!("peak {name}"), p.value, &format!("{unit} at s = {:.3}, xi = {:.1} deg", p.s, p.xi_deg));
+    }
+    for (label, b) in [("start bead", &r.summary.start_bead), ("end bead", &r.summary.end_bead)] {
+        row(&mut s, &format!("{label} meridional"), b.meridional, &u.force_per_length);
+        row(&mut s, &format!("{label} normal"), b.normal, &u.force_per_length);
+        row(&mut s, &format!("{label} moment"), b.moment, &u.moment_per_length);
+        row(&mut s, &format!("{label} axial force"), b.resultant.force[2], &u.force);
+    }
+    let _ = writeln!(s);
+    let c = &r.checks;
+    let _ = writeln!(s, "  checks: residual {:.2e} (tol {:.0e}), equilibrium {:.2e} (tol {:.0e}): {}", c.residual, c.residual_tolerance, c.equilibrium_error, c.equilibrium_tolerance, if c.passed { "passed" } else { "FAILED" });
+    let v = &r.validity;
+    let _ = writeln!(s, "  validity: largest strain {:.3}%, largest rotation {:.2} deg: {}", 100.0 * v.max_strain, v.max_rotation_deg, if v.small_strain { "within the small-strain range" } else { "OUTSIDE the small-strain range" });
+    if let Some(w) = &v.warning {
+        let _ = writeln!(s, "  warning: {w}");
+    }
+    s
+}
+
+/// Writes `report.json` (full detail), `profile.csv`, `grid.csv` and the SVG figures.
+pub fn write_outputs(dir: &std::path::Path, system: &System, sol: &Solution, units: crate::core::tire::Units, pressure: f64) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let report = SolveReport::new(system, units, pressure, sol, Detail::Full);
+    std::fs::write(dir.join("report.json"), serde_json::to_vec_pretty(&report)?)?;
+    let mesh = &system.mesh;
+    let mut csv = String::from("s,r,z");
+    for q in QUANTITIES {
+        csv.push(',');
+        csv.push_str(q);
+    }
+    csv.push('\n');
+    let profiles: Vec<Vec<f64>> = QUANTITIES.iter().map(|q| sol.profile(q, 0.0)).collect();
+    for (i, n) in mesh.nodes.iter().enumerate() {
+        let _ = write!(csv, "{},{},{}", n.s, n.r, n.z);
+        for p in &profiles {
+            let _ = write!(csv, ",{}", p[i]);
+        }
+        csv.push('\n');
+    }
+    std::fs::write(dir.join("profile.csv"), csv)?;
+    let g = sol.grid_fields();
+    let (n_phi, nq) = (mesh.grid.n_phi, QUANTITIES.len());
+    let mut csv = String::from("xi_deg,s");
+    for q in QUANTITIES {
+        csv.push(',');
+        csv.push_str(q);
+    }
+    csv.push('\n');
+    for j in 0..mesh.grid.n_xi {
+        for (i, n) in mesh.nodes.iter().enumerate() {
+            let _ = write!(csv, "{},{}", mesh.circ.xi(j).to_degrees(), n.s);
+            for k in 0..nq {
+                let _ = write!(csv, ",{}", g[j * nq * n_phi + k * n_phi + i]);
+            }
+            csv.push('\n');
+        }
+    }
+    std::fs::write(dir.join("grid.csv"), csv)?;
+    for (name, svg) in inflation_figures(system, sol, units) {
+        std::fs::write(dir.join(format!("{name}.svg")), svg)?;
+    }
+    Ok(())
+}

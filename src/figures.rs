@@ -1,0 +1,88 @@
+//! The solver's figures as SVG: the paper's Figs. 4-7 for any solution.
+//!
+//! - `cross-section`: deformed meridian over the undeformed one at xi = 0 (Fig. 4);
+//! - `displacements`: u, v, w along the meridian (Fig. 5);
+//! - `strains`: membrane strains along the meridian (Fig. 6);
+//! - `forces`, `moments`: stress resultants along the meridian (Fig. 7).
+//!
+//! Pure: data in, SVG documents out.
+
+use crate::core::solution::Solution;
+use crate::core::solve::System;
+use crate::core::tire::Units;
+use crate::plot::{render, Chart, LineStyle, Series};
+
+/// Figure names in the order [`inflation_figures`] returns them.
+pub const FIGURES: [&str; 5] = ["cross-section", "displacements", "strains", "forces", "moments"];
+
+const WIDTH: u32 = 720;
+const HEIGHT: u32 = 480;
+
+fn series(label: &str, xs: &[f64], ys: &[f64], style: LineStyle) -> Series {
+    Series { label: label.to_string(), points: xs.iter().copied().zip(ys.iter().copied()).collect(), style }
+}
+
+/// A magnification that makes the largest displacement visible: 1 when it is at
+/// least 2% of the section size, else a round 1-2-5 factor.
+fn magnification(max_disp: f64, size: f64) -> f64 {
+    if max_disp <= 0.0 || max_disp >= 0.02 * size {
+        return 1.0;
+    }
+    let want = 0.1 * size / max_disp;
+    let p = 10f64.powf(want.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&f| f <= want).unwrap_or(p)
+}
+
+/// Every figure of a solution, as (name, SVG document).
+pub fn inflation_figures(system: &System, sol: &Solution, units: Units) -> Vec<(&'static str, String)> {
+    let mesh = &system.mesh;
+    let s: Vec<f64> = mesh.nodes.iter().map(|n| n.s).collect();
+    let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
+    let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
+    let (ur, uz) = (sol.profile("u_r", 0.0), sol.profile("u_z", 0.0));
+    let size = {
+        let span = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min);
+        span(&r).max(span(&z))
+    };
+    let max_disp = ur.iter().zip(&uz).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+    let mag = magnification(max_disp, size);
+    let dr: Vec<f64> = r.iter().zip(&ur).map(|(a, b)| a + mag * b).collect();
+    let dz: Vec<f64> = z.iter().zip(&uz).map(|(a, b)| a + mag * b).collect();
+    let len = units.length();
+    let along = format!("arc length from start bead s [{len}]");
+    let deformed = if mag == 1.0 { "deformed".to_string() } else { format!("deformed (displacements x{mag})") };
+    let cross = Chart {
+        title: "Cross-section at xi = 0".into(),
+        x_label: format!("axial position z [{len}]"),
+        y_label: format!("radius r [{len}]"),
+        series: vec![series("undeformed", &z, &r, LineStyle::Dashed), series(&deformed, &dz, &dr, LineStyle::Solid)],
+        equal_aspect: true,
+    };
+    let chart = |title: &str, unit: &str, names: &[(&str, &str)]| Chart {
+        title: title.to_string(),
+        x_label: along.clone(),
+        y_label: unit.to_string(),
+        series: names.iter().map(|(q, label)| series(label, &s, &sol.profile(q, 0.0), LineStyle::Solid)).collect(),
+        equal_aspect: false,
+    };
+    let disp = chart("Displacements at xi = 0", &format!("[{len}]"), &[("u", "u (meridional)"), ("v", "v (circumferential)"), ("w", "w (normal)")]);
+    let strains = chart("Membrane strains at xi = 0", "strain [-]", &[("eps_phi", "eps_phi"), ("eps_xi", "eps_xi"), ("gamma_phixi", "gamma_phixi")]);
+    let forces = chart("Force resultants at xi = 0", &format!("[{}]", units.force_per_length()), &[("n_phi", "N_phi"), ("n_xi", "N_xi"), ("n_phixi", "N_phixi")]);
+    let moments = chart("Moment resultants at xi = 0", &format!("[{}]", units.moment_per_length()), &[("m_phi", "M_phi"), ("m_xi", "M_xi"), ("m_phixi", "M_phixi")]);
+    FIGURES.into_iter().zip([cross, disp, strains, forces, moments].iter().map(|c| render(c, WIDTH, HEIGHT))).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::magnification;
+
+    #[test]
+    fn magnification_only_for_small_displacements() {
+        assert_eq!(magnification(1.0, 10.0), 1.0);
+        assert_eq!(magnification(0.0, 10.0), 1.0);
+        // 0.01 on a size of 10: want 100 -> 100.
+        assert_eq!(magnification(0.01, 10.0), 100.0);
+        // 0.003 on 10: want 333 -> 200.
+        assert_eq!(magnification(0.003, 10.0), 200.0);
+    }
+}
