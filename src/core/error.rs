@@ -26,12 +26,8 @@ pub enum CoreError {
 
     /// The supports leave a rigid-body motion free and the load has a component
     /// along it, so no static equilibrium exists.
-    #[error("supports: the shell is free to {motion}, and the load has a net {what} of {amount:.6e} along it that no support reacts; fix more degrees of freedom at a bead or balance the load")]
-    Unrestrained {
-        motion: String,
-        what: &'static str,
-        amount: f64,
-    },
+    #[error("supports: the shell is free to {}; no support reacts that load: fix more degrees of freedom at a bead or balance the load", list_motions(.motions))]
+    Unrestrained { motions: Vec<FreeMotion> },
 
     /// The stiffness matrix is singular beyond the rigid-body motions we know of.
     #[error("stiffness is singular at harmonic {harmonic} (pivot {pivot} of size {size:.3e}); the supports or the laminate leave a mechanism")]
@@ -48,6 +44,21 @@ pub enum CoreError {
     /// The caller asked the solve to stop.
     #[error("cancelled at {stage}")]
     Cancelled { stage: String },
+}
+
+/// A rigid motion the supports leave free, and the net load along it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeMotion {
+    /// "translate along its axis", "tilt about a diameter", ...
+    pub motion: &'static str,
+    /// "force" or "moment".
+    pub what: &'static str,
+    /// Net force or moment of the load along the motion, in the spec's units.
+    pub amount: f64,
+}
+
+fn list_motions(m: &[FreeMotion]) -> String {
+    m.iter().map(|x| format!("{} and the load has a net {} of {:.6e} along it", x.motion, x.what, x.amount)).collect::<Vec<_>>().join("; it is also free to ")
 }
 
 impl CoreError {

@@ -63,8 +63,11 @@ pub struct Equilibrium {
     /// Reactions the supports exert on the shell, per bead.
     pub start_bead: Wrench,
     pub end_bead: Wrench,
-    /// |applied + reactions| / (|applied| + |start| + |end|), forces and moments
-    /// separately, the larger of the two.
+    /// `max(|F|, |M| / a) / G`: the net force and moment (about the origin, over the
+    /// largest arm `a` of the mid-surface) left by applied load plus reactions,
+    /// relative to the gross load `G`, the sum of the magnitudes of every nodal force
+    /// applied and reacted. A relative figure that stays meaningful when the net load
+    /// is zero, as under inflation.
     pub error: f64,
 }
 
@@ -110,6 +113,19 @@ fn wrench(mesh: &Mesh, f: &Spectrum, mask: &dyn Fn(usize) -> bool) -> Wrench {
         }
     }
     w
+}
+
+/// Sum of |nodal force| over the grid's translational unknowns (an upper estimate
+/// through the harmonics), either on the supported unknowns or on all.
+fn gross_force(f: &Spectrum, fixed: &[bool], supported_only: bool) -> f64 {
+    let rotation = |p: usize| p == ROT_START || p + 1 == f.n_dof;
+    f.harmonics
+        .iter()
+        .map(|(&n, h)| {
+            let sum: f64 = h.iter().enumerate().filter(|(p, _)| !rotation(*p) && (!supported_only || fixed[*p])).map(|(_, x)| x.norm()).sum();
+            f.weight(n) * f.n_xi as f64 * sum
+        })
+        .sum()
 }
 
 impl Solution {
@@ -159,9 +175,10 @@ impl Solution {
         let start_bead = wrench(mesh, &reactions, &start_mask);
         let end_bead = wrench(mesh, &reactions, &end_mask);
         let total = applied.add(&start_bead).add(&end_bead);
-        let (a, s, e, t) = (applied.norms(), start_bead.norms(), end_bead.norms(), total.norms());
-        let rel = |num: f64, den: f64| if den > 0.0 { num / den } else { num };
-        let error = rel(t.0, a.0 + s.0 + e.0).max(rel(t.1, a.1 + s.1 + e.1));
+        let (tf, tm) = total.norms();
+        let arm = mesh.nodes.iter().map(|n| n.r.hypot(n.z)).fold(0.0, f64::max);
+        let gross = gross_force(&f, &fixed_mask, false) + gross_force(&reactions, &fixed_mask, true);
+        let error = if gross > 0.0 { tf.max(tm / arm) / gross } else { 0.0 };
         let fields = node_fields(system, &q);
         Self { loads: f, displacements: q, reactions, residual, equilibrium: Equilibrium { applied, start_bead, end_bead, error }, fields }
     }

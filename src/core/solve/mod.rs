@@ -20,7 +20,7 @@ pub mod direct;
 pub mod fourier;
 pub mod rigid;
 
-use crate::core::error::{CoreError, Result};
+use crate::core::error::{CoreError, FreeMotion, Result};
 use crate::core::grid::{Grid, Route};
 use crate::core::progress::Progress;
 use crate::core::shell::{dof, rot_end, Mesh, Operator, ROT_START};
@@ -118,6 +118,7 @@ impl System {
     }
 
     fn check_equilibrated(&self, f: &Spectrum) -> Result<()> {
+        let mut motions = Vec::new();
         for m in &self.free_modes {
             let Some(h) = f.harmonics.get(&m.harmonic) else { continue };
             let norm_f = h.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
@@ -125,13 +126,13 @@ impl System {
             if along.norm() > 1e-9 * norm_f {
                 // Net generalised force: n_xi |rho^H F_n| for a unit-amplitude motion.
                 let unit = m.vector.iter().map(|x| x.norm()).fold(0.0, f64::max);
-                return Err(CoreError::Unrestrained {
-                    motion: m.motion.to_string(),
-                    what: m.what,
-                    amount: f.n_xi as f64 * along.norm() / unit.max(f64::MIN_POSITIVE),
-                });
+                motions.push(FreeMotion { motion: m.motion, what: m.what, amount: f.n_xi as f64 * along.norm() / unit.max(f64::MIN_POSITIVE) });
             }
         }
-        Ok(())
+        if motions.is_empty() {
+            Ok(())
+        } else {
+            Err(CoreError::Unrestrained { motions })
+        }
     }
 }

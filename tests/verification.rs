@@ -1,0 +1,307 @@
+//! Verification ladder of the physics brief: every physical claim against a
+//! closed-form solution or a published reference, named in each test.
+
+mod common;
+
+use carcass::core::analytical::{sphere_membrane_n, sphere_membrane_w, ClampedCylinder};
+use carcass::core::geometry::meridian::{Meridian, SegmentInput, Turn};
+use carcass::core::grid::{Grid, Route};
+use carcass::core::progress::Silent;
+use carcass::core::shell::{Mesh, Operator};
+use carcass::core::solve::{rigid, System};
+use carcass::core::solution::Solution;
+use carcass::core::tire::{EdgeLoad, End, PatchLoad, PointLoad, Spin};
+use carcass::core::CoreError;
+use common::*;
+
+/// Gauss-Codazzi (paper eqs. 2-3, with A = 1, B = r; physics brief "Geometry"):
+/// `d(r kappa2)/ds = kappa1 dr/ds` and `d^2 r/ds^2 = -r kappa1 kappa2`, checked by
+/// central differences of the evaluated geometry on a line-arc-arc-line chain and on
+/// a spline. Tolerance 1e-6 (difference step 1e-4, O(h^2) truncation).
+#[test]
+fn gauss_codazzi_on_every_meridian_kind() {
+    // A cone, two arcs of different radii and a plate, joined tangentially.
+    let chain = Meridian::chain(
+        [7.0, -4.0],
+        &[
+            SegmentInput::Line { to: [9.0, -3.0 - 0.0] },
+            SegmentInput::Arc { to: [12.0, 0.0], center: [9.0, 0.0], turn: Some(Turn::CounterClockwise) },
+            SegmentInput::Arc { to: [10.0, 2.0], center: [10.0, 0.0], turn: None },
+            SegmentInput::Line { to: [8.0, 2.0] },
+        ],
+        "m",
+    );
+    // The cone meets the first arc at an angle, which must be refused as a kink...
+    assert!(matches!(chain, Err(CoreError::InvalidSpec { ref field, .. }) if field == "m.segments[1]"));
+    // ...and the same chain with a tangent first segment is accepted.
+    let chain = Meridian::chain(
+        [7.0, -3.0],
+        &[
+            SegmentInput::Line { to: [9.0, -3.0] },
+            SegmentInput::Arc { to: [12.0, 0.0], center: [9.0, 0.0], turn: Some(Turn::CounterClockwise) },
+            SegmentInput::Arc { to: [10.0, 2.0], center: [10.0, 0.0], turn: None },
+            SegmentInput::Line { to: [8.0, 2.0] },
+        ],
+        "m",
+    )
+    .unwrap();
+    let cone = Meridian::chain([6.0, -2.0], &[SegmentInput::Line { to: [9.0, 2.0] }], "m").unwrap();
+    let pts: Vec<[f64; 2]> = (0..=12).map(|k| {
+        let a = -1.9 + 3.8 * k as f64 / 12.0;
+        [11.0 + 3.0 * a.cos(), 3.5 * a.sin()]
+    }).collect();
+    let spline = Meridian::spline(&pts, "m").unwrap();
+    for m in [&chain, &spline, &cone] {
+        let h = 1e-4;
+        let n = 200;
+        for k in 1..n {
+            let s = m.length() * k as f64 / n as f64;
+            let (p, a, b) = (m.at(s), m.at(s - h), m.at(s + h));
+            // Skip points within h of a segment joint, where kappa1 jumps.
+            if (b.kappa1 - a.kappa1).abs() > 1e-9 {
+                continue;
+            }
+            let codazzi = (b.r * b.kappa2() - a.r * a.kappa2()) / (2.0 * h) - p.kappa1 * (b.r - a.r) / (2.0 * h);
+            let gauss = (b.r - 2.0 * p.r + a.r) / (h * h) + p.r * p.kappa1 * p.kappa2();
+            assert!(codazzi.abs() < 1e-6, "Codazzi residual {codazzi:e} at s = {s}");
+            assert!(gauss.abs() < 1e-4, "Gauss residual {gauss:e} at s = {s}");
+            // The tangent is the derivative of the position.
+            let dr = (b.r - a.r) / (2.0 * h);
+            assert!((dr - p.theta.cos()).abs() < 1e-6);
+        }
+    }
+}
+
+/// The six rigid motions (harmonics 0 and 1) are exactly strain-free on the grid:
+/// `|K_n rho| <= 1e-12 |K_n| |rho|` for the axial shift, the spin about the axis, the
+/// lateral shift and the tilt, on the anisotropic Brewer laminate and a spline
+/// meridian. This is what makes bead reactions balance the load to round-off.
+#[test]
+fn rigid_motions_are_strain_free_on_the_grid() {
+    let tire_json = format!(
+        r#"{{"units":"inch-pound","meridian":{{"spline":{{"points":[[9,-3.5],[11,-4.2],[13.5,-3.2],[14.8,0],[13.5,3.2],[11,4.2],[9,3.5]]}}}},
+        "laminate":[{{"from":0,"to":1,"abd":{BREWER_ABD}}}],"supports":{{"start":"free","end":"free"}}}}"#
+    );
+    let tire = tire(&tire_json);
+    let mesh = Mesh::new(&tire, Grid::new(31, 12, "g").unwrap());
+    let op = Operator::new(&mesh);
+    for n in 0..2 {
+        let k = op.harmonic(&mesh, n);
+        for (v, name, _) in rigid::basis(&mesh, n) {
+            let kv = max_abs(k.mul_vec(&v).iter().map(|x| x.norm()));
+            let bound = 1e-12 * k.max_abs() * max_abs(v.iter().map(|x| x.norm()));
+            assert!(kv <= bound, "harmonic {n}, {name}: |K rho| = {kv:e} > {bound:e}");
+        }
+    }
+}
+
+/// Thin isotropic sphere under internal pressure, membrane state
+/// (Timoshenko & Woinowsky-Krieger, "Theory of Plates and Shells", sec. 105):
+/// `w = p R^2 (1 - nu) / (2 E t)`, `N = p R / 2`. Geometry: spherical zone R = 10 from
+/// 30 to 150 degrees colatitude, E = 1e7, nu = 0.3, t = 0.1, p = 100; supports u, v
+/// fixed and w, rotation free at both edges (they carry exactly the membrane force).
+/// Grid 161 x 8. Tolerance: w within 0.5% at every node (the free-w edge node is the
+/// worst, second order), N_phi within 1e-4 at the equator.
+#[test]
+fn sphere_under_internal_pressure_timoshenko_sec_105() {
+    let (r, e, nu, t, p) = (10.0f64, 1e7, 0.3, 0.1, 100.0);
+    let a = 30f64.to_radians();
+    let json = format!(
+        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[{r0},{z0}],"segments":[{{"arc":{{"center":[0,0],"to":[{r0},{z1}],"direction":"ccw"}}}}]}}}},
+        "laminate":{lam},"supports":{{"start":{{"u":"fixed","v":"fixed","w":"free","rotation":"free"}},"end":{{"u":"fixed","v":"fixed","w":"free","rotation":"free"}}}},
+        "loads":{{"pressure":{p}}}}}"#,
+        r0 = r * a.sin(),
+        z0 = -r * a.cos(),
+        z1 = r * a.cos(),
+        lam = isotropic(e, nu, t)
+    );
+    let tire = tire(&json);
+    let exact_w = sphere_membrane_w(p, r, e, nu, t);
+    let mut errors = Vec::new();
+    for n in [81, 161] {
+        let (_, sol) = solve(&tire, n, 8, Route::Fourier);
+        let err = max_abs(sol.profile("w", 0.0).iter().map(|w| w - exact_w)) / exact_w;
+        errors.push(err);
+        if n == 161 {
+            assert!(err < 5e-3, "w error {err:e}");
+            let n_phi = sol.profile("n_phi", 0.0)[n / 2];
+            let n_xi = sol.profile("n_xi", 0.0)[n / 2];
+            let exact_n = sphere_membrane_n(p, r);
+            assert!((n_phi / exact_n - 1.0).abs() < 1e-4 && (n_xi / exact_n - 1.0).abs() < 1e-4, "N = {n_phi}, {n_xi} vs {exact_n}");
+        }
+    }
+    assert!(errors[0] / errors[1] > 3.5, "second-order convergence: errors {errors:?}");
+}
+
+fn cylinder() -> (ClampedCylinder, carcass::core::tire::Tire) {
+    let c = ClampedCylinder { p: 100.0, radius: 10.0, e: 1e7, nu: 0.3, t: 0.1, length: 12.5 };
+    let json = format!(
+        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[10,0],"segments":[{{"line":{{"to":[10,{l}]}}}}]}}}},
+        "laminate":{lam},"supports":{{"start":"clamped","end":{{"u":"free","v":"fixed","w":"fixed","rotation":"fixed"}}}},
+        "loads":{{"pressure":100}}}}"#,
+        l = c.length,
+        lam = isotropic(c.e, c.nu, c.t)
+    );
+    (c, tire(&json))
+}
+
+/// Long cylinder with clamped edges under internal pressure (Timoshenko &
+/// Woinowsky-Krieger, sec. 114): `beta^4 = 3 (1 - nu^2)/(R^2 t^2)`,
+/// `w = w_p [1 - e^{-beta x}(cos beta x + sin beta x)]`, `M_0 = p / (2 beta^2)`,
+/// `Q_0 = p / beta`. R = 10, t = 0.1 (R/t = 100), E = 1e7, nu = 0.3, p = 100,
+/// L = 12.5 (beta L = 16); first edge clamped, second clamped but free to slide
+/// axially (no axial force, as in the reference). Grid 401 x 8. Tolerance 1%: w(x)
+/// against w_p at every node, the edge moment (from the bead reaction) and the edge
+/// shear.
+#[test]
+fn clamped_cylinder_edge_bending_timoshenko_sec_114() {
+    let (c, tire) = cylinder();
+    let (system, sol) = solve(&tire, 401, 8, Route::Fourier);
+    let w = sol.profile("w", 0.0);
+    let err = max_abs(system.mesh.nodes.iter().zip(&w).map(|(n, w)| w - c.w(n.z))) / c.w_far();
+    assert!(err < 0.01, "w error {err:e} of w_p");
+    let bead = sol.bead_reactions(&system.mesh, 0.0)[0];
+    let m0 = bead[3];
+    assert!((m0 / c.edge_moment() - 1.0).abs() < 0.01, "edge moment {m0} vs {}", c.edge_moment());
+    let q0 = bead[2].abs();
+    assert!((q0 / c.edge_shear() - 1.0).abs() < 0.01, "edge shear {q0} vs {}", c.edge_shear());
+    // The nodal moment resultant at the edge agrees with the reaction (sign: the
+    // support's moment on the shell balances the shell's own).
+    let m_node = sol.profile("m_phi", 0.0)[0];
+    assert!((m_node + m0).abs() < 1e-6 * m0.abs(), "nodal {m_node} vs reaction {m0}");
+}
+
+/// Grid convergence at the scheme's order (physics brief, ladder step 4): on the
+/// clamped cylinder above, the max error of w and the error of the edge moment fall
+/// by 4 (+-15%) each time the meridian spacing halves (101, 201, 401 nodes).
+#[test]
+fn grid_convergence_is_second_order() {
+    let (c, tire) = cylinder();
+    let mut w_err = Vec::new();
+    let mut m_err = Vec::new();
+    for n in [101, 201, 401] {
+        let (system, sol) = solve(&tire, n, 8, Route::Fourier);
+        let w = sol.profile("w", 0.0);
+        w_err.push(max_abs(system.mesh.nodes.iter().zip(&w).map(|(nd, w)| w - c.w(nd.z))));
+        m_err.push((sol.bead_reactions(&system.mesh, 0.0)[0][3] - c.edge_moment()).abs());
+    }
+    for e in [&w_err, &m_err] {
+        for k in 0..2 {
+            let ratio = e[k] / e[k + 1];
+            assert!((3.4..4.6).contains(&ratio), "error ratio {ratio} in {e:?}");
+        }
+    }
+}
+
+fn loaded_torus(start: &str, end: &str) -> carcass::core::tire::Tire {
+    let json = format!(
+        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[9,-3.5],"segments":[{{"line":{{"to":[11,-3.5]}}}},
+        {{"arc":{{"to":[11,3.5],"center":[11.0,0.0],"direction":"ccw"}}}}]}}}},
+        "laminate":[{{"from":0,"to":0.4,"abd":{BREWER_ABD}}},{{"from":0.4,"to":1,"plies":[
+          {{"angle_from_meridian_deg":60,"thickness":0.06,"cord_rubber":{{"cord_modulus":4e5,"cord_poisson":0.35,"rubber_modulus":800,"rubber_poisson":0.49,"cord_volume_fraction":0.3}}}},
+          {{"angle_from_meridian_deg":-60,"thickness":0.06,"cord_rubber":{{"cord_modulus":4e5,"cord_poisson":0.35,"rubber_modulus":800,"rubber_poisson":0.49,"cord_volume_fraction":0.3}}}},
+          {{"angle_from_meridian_deg":10,"thickness":0.1,"lamina":{{"e1":5e4,"e2":2e3,"g12":500,"nu12":0.4}}}}]}}],
+        "supports":{{"start":{start},"end":{end}}},"loads":{{"pressure":30}}}}"#
+    );
+    tire(&json)
+}
+
+/// The two routes solve the same discrete equations: on a shell with an
+/// antisymmetric angle-ply region and a general ply stack, under pressure, spin,
+/// point loads, a patch load and edge loads, the Fourier and direct displacements
+/// agree to 1e-8 relative (2-norm over the grid). Grid 25 x 16.
+#[test]
+fn both_routes_agree() {
+    let mut tire = loaded_torus("\"clamped\"", "\"hinged\"");
+    tire.loads.points.push(PointLoad { s: 4.0, xi: 0.4, force: [15.0, -20.0, -120.0] });
+    tire.loads.points.push(PointLoad { s: 9.5, xi: 3.0, force: [0.0, 35.0, 60.0] });
+    tire.loads.patches.push(PatchLoad { s: [2.0, 6.0], xi: [5.5, 6.9], traction: [3.0, 1.0, -40.0] });
+    tire.loads.edges.push(EdgeLoad { end: End::End, force: [5.0, 2.0, 1.0], moment: 3.0 });
+    tire.loads.spin = Some(Spin { omega: 50.0, areal_mass: 1e-4 });
+    let (_, a) = solve(&tire, 25, 16, Route::Fourier);
+    let (_, b) = solve(&tire, 25, 16, Route::Direct);
+    let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
+    let diff = ga.iter().zip(&gb).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(diff <= 1e-8 * norm, "routes differ by {:e} relative", diff / norm);
+    // The applied load has every resultant component: the check is not vacuous.
+    let f = a.equilibrium.applied.force;
+    assert!(f.iter().all(|x| x.abs() > 1.0), "applied force {f:?}");
+}
+
+/// Supports that leave the shell free to move (both beads free): a self-equilibrated
+/// load (outward normal forces at xi = 0 and 180 degrees, inward ones at 90 and 270,
+/// so every resultant cancels) has a unique minimal-norm answer, the same on both
+/// routes; a load with a net force is refused with an error naming the motion.
+#[test]
+fn free_shell_solves_balanced_loads_and_refuses_unbalanced() {
+    let mut tire = loaded_torus("\"free\"", "\"free\"");
+    tire.loads.pressure = 0.0;
+    let s = 7.0;
+    let pi = std::f64::consts::PI;
+    for (xi, f) in [(0.5 * pi, -50.0), (1.5 * pi, -50.0), (0.0, 50.0), (pi, 50.0)] {
+        tire.loads.points.push(PointLoad { s, xi, force: [0.0, 0.0, f] });
+    }
+    let (sa, a) = solve(&tire, 21, 12, Route::Fourier);
+    assert_eq!(sa.free_modes.len(), 4, "both beads free leave all four rigid motions of harmonics 0 and 1");
+    let (_, b) = solve(&tire, 21, 12, Route::Direct);
+    let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
+    let diff = ga.iter().zip(&gb).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(norm > 0.0 && diff <= 1e-8 * norm, "routes differ by {:e}", diff / norm);
+
+    // Without the last force the load pushes the shell across its axis.
+    tire.loads.points.pop();
+    let system = System::build(&tire, Grid::new(21, 12, "g").unwrap(), Route::Fourier, &mut Silent).unwrap();
+    match Solution::solve(&system, &tire.loads) {
+        Err(e @ CoreError::Unrestrained { .. }) => {
+            let CoreError::Unrestrained { motions } = &e else { unreachable!() };
+            // The missing 50-unit normal force has a radial and an axial part.
+            let amount = |name: &str| motions.iter().find(|m| m.motion.contains(name)).map(|m| m.amount).expect("motion is named");
+            let net = amount("across its axis").hypot(amount("along its axis"));
+            assert!((net - 50.0).abs() < 1e-6 * 50.0, "net force {net}");
+            assert!(e.to_string().contains("across its axis"), "{e}");
+        }
+        other => panic!("expected an unrestrained error, got {other:?}"),
+    }
+}
+
+/// Physics brief erratum 5 and ladder step 5: on the Brewer case the sidewall moments
+/// are smooth (no odd-even oscillation: along the meridian the first difference of
+/// M_phi changes sign at most 8 times, where an odd-even mode would change it at
+/// every node) and converge under refinement (61, 121, 241 nodes; the change at the
+/// 61-node stations falls by at least 3 per halving).
+#[test]
+fn brewer_sidewall_moments_are_smooth_and_converge() {
+    let tire = brewer();
+    let mut coarse: Vec<Vec<f64>> = Vec::new();
+    for (k, n) in [61usize, 121, 241].into_iter().enumerate() {
+        let (_, sol) = solve(&tire, n, 8, Route::Fourier);
+        let m = sol.profile("m_phi", 0.0);
+        let d: Vec<f64> = m.windows(2).map(|w| w[1] - w[0]).collect();
+        let sign_changes = d.windows(2).filter(|w| w[0] * w[1] < 0.0).count();
+        assert!(sign_changes <= 8, "{sign_changes} sign changes of dM on {n} nodes");
+        let stride = 1 << k;
+        coarse.push((0..61).map(|i| m[i * stride]).collect());
+    }
+    let change = |a: &[f64], b: &[f64]| max_abs(a.iter().zip(b).map(|(x, y)| x - y));
+    let (c1, c2) = (change(&coarse[0], &coarse[1]), change(&coarse[1], &coarse[2]));
+    assert!(c1 / c2 > 3.0, "moment changes {c1:e} then {c2:e}");
+}
+
+/// Global equilibrium within 1e-6 holds in every solution above (asserted by
+/// `common::solve`); here it is checked on the paper's full grid, both routes.
+#[test]
+fn brewer_on_the_paper_grid_both_routes() {
+    let tire = brewer();
+    let (_, f) = solve(&tire, 61, 180, Route::Fourier);
+    let (_, d) = solve(&tire, 61, 180, Route::Direct);
+    let (wf, wd) = (f.profile("w", 0.0), d.profile("w", 0.0));
+    let diff = max_abs(wf.iter().zip(&wd).map(|(a, b)| a - b));
+    assert!(diff <= 1e-8 * max_abs(wf.iter().copied()), "routes differ by {diff:e}");
+    // The beads carry the axial pull of the inflated carcass, opposite and equal up
+    // to the small net axial load of the (rounded, not exactly symmetric) section.
+    let (s, e) = (f.equilibrium.start_bead.force[2], f.equilibrium.end_bead.force[2]);
+    let net = f.equilibrium.applied.force[2];
+    assert!(s > 1e4 && (s + e + net).abs() < 1e-9 * s, "bead axial forces {s}, {e}, net load {net}");
+}
