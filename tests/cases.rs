@@ -1,0 +1,67 @@
+//! Regression figures of the real input specs in `cases/`.
+//!
+//! Each `cases/NAME.json` has `cases/NAME.expected.json` with the figures below,
+//! compared at a relative tolerance of 1e-6 (a regression guard, tighter than any
+//! physical claim; the physics is verified in `verification.rs`). To rewrite them on
+//! purpose after a deliberate change: `CARCASS_REGENERATE=1 cargo test --test cases`.
+
+use carcass::core::grid::Route;
+use carcass::core::progress::Silent;
+use carcass::core::solution::Solution;
+use carcass::core::solve::System;
+use carcass::report::{Detail, SolveReport};
+use carcass::spec::TireSpec;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+const TOLERANCE: f64 = 1e-6;
+
+fn figures(path: &Path) -> BTreeMap<String, f64> {
+    let spec = TireSpec::from_json(&std::fs::read(path).unwrap()).unwrap();
+    let tire = spec.validate().unwrap();
+    let system = System::build(&tire, spec.grid().unwrap(), Route::Fourier, &mut Silent).unwrap();
+    let sol = Solution::solve(&system, &tire.loads).unwrap();
+    let r = SolveReport::new(&system, tire.units, tire.loads.pressure, &sol, Detail::Summary);
+    assert!(r.checks.passed, "{}: checks failed: {:?}", path.display(), r.checks);
+    let mut f = BTreeMap::new();
+    f.insert("crown_growth".into(), r.summary.crown_growth);
+    f.insert("section_width_growth".into(), r.summary.section_width_growth);
+    for (name, p) in &r.summary.peaks {
+        f.insert(format!("peak_{name}"), p.value);
+    }
+    f.insert("start_bead_axial_force".into(), r.summary.start_bead.resultant.force[2]);
+    f.insert("start_bead_moment".into(), r.summary.start_bead.moment);
+    f.insert("max_strain".into(), r.validity.max_strain);
+    f
+}
+
+#[test]
+fn cases_match_their_expected_figures() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let regenerate = std::env::var_os("CARCASS_REGENERATE").is_some();
+    let mut checked = 0;
+    let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    names.sort();
+    for path in names {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if !name.ends_with(".json") || name.ends_with(".expected.json") {
+            continue;
+        }
+        let got = figures(&path);
+        let expected_path = path.with_extension("expected.json");
+        if regenerate {
+            std::fs::write(&expected_path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+            continue;
+        }
+        let text = std::fs::read(&expected_path).unwrap_or_else(|_| panic!("{} has no {}", name, expected_path.display()));
+        let expected: BTreeMap<String, f64> = serde_json::from_slice(&text).unwrap();
+        assert_eq!(expected.keys().collect::<Vec<_>>(), got.keys().collect::<Vec<_>>(), "{name}: figure names");
+        for (k, e) in &expected {
+            let g = got[k];
+            let scale = e.abs().max(1e-12);
+            assert!((g - e).abs() <= TOLERANCE * scale, "{name}: {k} = {g:e}, expected {e:e}");
+        }
+        checked += 1;
+    }
+    assert!(regenerate || checked >= 3, "checked only {checked} cases");
+}
