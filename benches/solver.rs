@@ -1,1 +1,102 @@
-fn main(){}
+//! Solver benchmarks: assembly, factorization and solve for both routes, and the
+//! in-process inflation answer the service gives from a cached system.
+//!
+//! `cargo bench --bench solver` (add a filter such as `fourier` to run a subset).
+
+use carcass::core::grid::{Grid, Route};
+use carcass::core::loads::load_vector;
+use carcass::core::progress::Silent;
+use carcass::core::shell::{Mesh, Operator};
+use carcass::core::solution::Solution;
+use carcass::core::solve::direct::DirectFactor;
+use carcass::core::solve::fourier::FourierFactor;
+use carcass::core::solve::{fixed_dofs, rigid, System};
+use carcass::core::tire::{PointLoad, Tire};
+use carcass::report::{Detail, SolveReport};
+use carcass::spec::TireSpec;
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::time::Duration;
+
+fn brewer() -> Tire {
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/brewer-32x8.8.json")).unwrap();
+    TireSpec::from_json(&bytes).unwrap().validate().unwrap()
+}
+
+const GRIDS: [(usize, usize); 3] = [(61, 180), (121, 360), (241, 720)];
+
+fn assembly(c: &mut Criterion) {
+    let tire = brewer();
+    let mut g = c.benchmark_group("assembly");
+    g.measurement_time(Duration::from_secs(4));
+    for (n_phi, n_xi) in GRIDS {
+        let grid = Grid::new(n_phi, n_xi, "g").unwrap();
+        g.bench_with_input(BenchmarkId::from_parameter(format!("{n_phi}x{n_xi}")), &grid, |b, &grid| {
+            b.iter(|| {
+                let mesh = Mesh::new(&tire, grid);
+                let op = Operator::new(&mesh);
+                let k: Vec<_> = (0..grid.harmonics()).map(|n| op.harmonic(&mesh, n)).collect();
+                black_box(k.len())
+            })
+        });
+    }
+}
+
+fn fourier(c: &mut Criterion) {
+    let mut tire = brewer();
+    // A load in every harmonic, so the solve does all of them.
+    tire.loads.points.push(PointLoad { s: 8.0, xi: 0.0, force: [0.0, 0.0, -100.0] });
+    let mut g = c.benchmark_group("fourier");
+    g.measurement_time(Duration::from_secs(4));
+    for (n_phi, n_xi) in GRIDS {
+        let grid = Grid::new(n_phi, n_xi, "g").unwrap();
+        let label = format!("{n_phi}x{n_xi}");
+        let mesh = Mesh::new(&tire, grid);
+        let op = Operator::new(&mesh);
+        let harmonics: Vec<_> = (0..grid.harmonics()).map(|n| op.harmonic(&mesh, n)).collect();
+        let fixed = fixed_dofs(&tire.supports, n_phi);
+        let modes: Vec<_> = (0..2).flat_map(|n| rigid::free_modes(&mesh, n, &fixed)).collect();
+        g.bench_function(BenchmarkId::new("factor", &label), |b| b.iter(|| black_box(FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap())));
+        let factor = FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap();
+        let f = load_vector(&mesh, &op.forms, &tire.loads);
+        g.bench_function(BenchmarkId::new("solve", &label), |b| b.iter(|| black_box(factor.solve(&f, &fixed))));
+        g.bench_function(BenchmarkId::new("factor+solve", &label), |b| {
+            b.iter(|| {
+                let fac = FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap();
+                black_box(fac.solve(&f, &fixed))
+            })
+        });
+    }
+}
+
+fn direct(c: &mut Criterion) {
+    let tire = brewer();
+    let mut g = c.benchmark_group("direct");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(10));
+    // The full-grid sparse LU fits in memory and time up to 121 x 360 here.
+    for (n_phi, n_xi) in [(61, 180), (121, 360)] {
+        let grid = Grid::new(n_phi, n_xi, "g").unwrap();
+        let label = format!("{n_phi}x{n_xi}");
+        let mesh = Mesh::new(&tire, grid);
+        let op = Operator::new(&mesh);
+        let fixed = fixed_dofs(&tire.supports, n_phi);
+        g.bench_function(BenchmarkId::new("factor", &label), |b| b.iter(|| black_box(DirectFactor::new(&mesh, &op, &fixed, &[], &mut Silent).unwrap())));
+        let factor = DirectFactor::new(&mesh, &op, &fixed, &[], &mut Silent).unwrap();
+        let f = load_vector(&mesh, &op.forms, &tire.loads);
+        g.bench_function(BenchmarkId::new("solve", &label), |b| b.iter(|| black_box(factor.solve(&f, &mesh))));
+    }
+}
+
+fn inflation_request(c: &mut Criterion) {
+    let tire = brewer();
+    let system = System::build(&tire, Grid::new(61, 180, "g").unwrap(), Route::Fourier, &mut Silent).unwrap();
+    c.bench_function("inflation summary from a cached system, 61x180", |b| {
+        b.iter(|| {
+            let sol = Solution::solve(&system, &tire.loads).unwrap();
+            black_box(serde_json::to_vec(&SolveReport::new(&system, tire.units, 95.0, &sol, Detail::Summary)).unwrap())
+        })
+    });
+}
+
+criterion_group!(benches, assembly, fourier, direct, inflation_request);
+criterion_main!(benches);

@@ -7,13 +7,13 @@
 //! weights after turning it into each node's cylindrical frame, so the nodal forces
 //! add up to exactly the applied force.
 
-use crate::core::shell::kinematics::half_forms;
+use crate::core::shell::kinematics::StrainForms;
 use crate::core::shell::{dof, rot_end, Mesh, ROT_START};
 use crate::core::spectrum::Spectrum;
 use crate::core::tire::{End, Loads};
 
 /// Assembles the load vector of `loads` on `mesh` as harmonics.
-pub fn load_vector(mesh: &Mesh, loads: &Loads) -> Spectrum {
+pub fn load_vector(mesh: &Mesh, forms: &StrainForms, loads: &Loads) -> Spectrum {
     let n_dof = mesh.n_dof();
     let n_xi = mesh.grid.n_xi;
     let dxi = mesh.circ.dxi;
@@ -24,7 +24,7 @@ pub fn load_vector(mesh: &Mesh, loads: &Loads) -> Spectrum {
     let spin = loads.spin.map(|s| s.areal_mass * s.omega * s.omega).unwrap_or(0.0);
     if loads.pressure != 0.0 || spin != 0.0 {
         for (m, half) in mesh.halves.iter().enumerate() {
-            let forms = half_forms(mesh, m);
+            let forms = &forms.halves[m];
             let w = dxi * half.r * half.ell;
             let normal = forms.mean_u.dot_rz(half.normal());
             for &(p, _, c) in &normal.0 {
@@ -61,13 +61,9 @@ pub fn load_vector(mesh: &Mesh, loads: &Loads) -> Spectrum {
             let y = (p.xi / dxi).rem_euclid(n_xi as f64);
             let j0 = (y.floor() as usize) % n_xi;
             let b = y - y.floor();
-            let at = crate::core::geometry::MeridianPoint {
-                r: 0.0,
-                z: 0.0,
-                theta: mesh.nodes[i0].theta + a * (mesh.nodes[i0 + 1].theta - mesh.nodes[i0].theta),
-                kappa1: 0.0,
-            };
-            let (t, nn) = (at.tangent(), at.normal());
+            // Local frame at the load point, from the tangent angle interpolated between nodes.
+            let theta = mesh.nodes[i0].theta + a * (mesh.nodes[i0 + 1].theta - mesh.nodes[i0].theta);
+            let (t, nn) = ([theta.cos(), theta.sin()], [theta.sin(), -theta.cos()]);
             // Cylindrical components at the load point.
             let f_r = p.force[0] * t[0] + p.force[2] * nn[0];
             let f_z = p.force[0] * t[1] + p.force[2] * nn[1];

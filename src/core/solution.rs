@@ -131,7 +131,7 @@ fn gross_force(f: &Spectrum, fixed: &[bool], supported_only: bool) -> f64 {
 impl Solution {
     /// Solves `loads` with a built system and post-processes the answer.
     pub fn solve(system: &System, loads: &Loads) -> Result<Self> {
-        let f = load_vector(&system.mesh, loads);
+        let f = load_vector(&system.mesh, &system.operator.forms, loads);
         let q = system.solve(&f)?;
         Ok(Self::from_displacements(system, f, q))
     }

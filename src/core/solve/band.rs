@@ -216,6 +216,94 @@ impl BandLu {
     }
 }
 
+/// A banded Cholesky factorization `A = L L^H` of a Hermitian positive definite
+/// band matrix: a quarter of the LU's work at this bandwidth, and no pivoting.
+/// Only the lower band of `A` is read.
+#[derive(Debug, Clone)]
+pub struct BandCholesky {
+    n: usize,
+    kb: usize,
+    /// Row `i` holds `L(i, i-kb ..= i)`; the diagonal is real and positive.
+    l: Vec<Complex64>,
+}
+
+impl BandCholesky {
+    /// Factorizes `a` with the unknowns marked in `pinned` replaced by identity rows
+    /// and columns (fixed degrees of freedom), without copying `a`. Fails where a pivot
+    /// is not positive beyond round-off, which means the matrix is not positive
+    /// definite (singular or indefinite).
+    pub fn factor(a: &Band<Complex64>, pinned: &[bool]) -> Result<Self, SmallPivot> {
+        let (n, kb) = (a.n, a.kb);
+        let w = kb + 1;
+        let aw = 2 * kb + 1;
+        let scale = a.max_abs().max(f64::MIN_POSITIVE);
+        let mut l = vec![Complex64::default(); n * w];
+        // L(i, j) lives at l[i * w + (j + kb - i)]; A(i, j) at a.data[i * aw + (j + kb - i)].
+        for i in 0..n {
+            let lo = i.saturating_sub(kb);
+            let (done, row) = l.split_at_mut(i * w);
+            let row = &mut row[..w];
+            if pinned[i] {
+                row[kb] = Complex64::new(1.0, 0.0);
+                continue;
+            }
+            for j in lo..=i {
+                let mut acc = if pinned[j] { Complex64::default() } else { a.data[i * aw + (j + kb - i)] };
+                let klo = lo.max(j.saturating_sub(kb));
+                if j < i {
+                    let lj = &done[j * w..(j + 1) * w];
+                    let (mut re, mut im) = (acc.re, acc.im);
+                    for k in klo..j {
+                        let x = row[k + kb - i];
+                        let y = lj[k + kb - j];
+                        // x * conj(y)
+                        re -= x.re * y.re + x.im * y.im;
+                        im -= x.im * y.re - x.re * y.im;
+                    }
+                    acc = Complex64::new(re, im);
+                    row[j + kb - i] = acc / lj[kb].re;
+                } else {
+                    let mut d = acc.re;
+                    for k in klo..i {
+                        d -= row[k + kb - i].norm_sqr();
+                    }
+                    if d <= SINGULAR_PIVOT * scale {
+                        return Err(SmallPivot { index: i, relative: d / scale });
+                    }
+                    row[kb] = Complex64::new(d.sqrt(), 0.0);
+                }
+            }
+        }
+        Ok(Self { n, kb, l })
+    }
+
+    /// Solves `A x = b` in place.
+    pub fn solve_in_place(&self, b: &mut [Complex64]) {
+        let (n, kb) = (self.n, self.kb);
+        let w = kb + 1;
+        for (i, row) in self.l.chunks_exact(w).enumerate().take(n) {
+            let lo = i.saturating_sub(kb);
+            let mut acc = b[i];
+            for (x, y) in row[lo + kb - i..kb].iter().zip(&b[lo..i]) {
+                acc -= x * y;
+            }
+            b[i] = acc / row[kb].re;
+        }
+        for (i, row) in self.l.chunks_exact(w).enumerate().take(n).rev() {
+            let lo = i.saturating_sub(kb);
+            let bi = b[i] / row[kb].re;
+            b[i] = bi;
+            for (y, x) in b[lo..i].iter_mut().zip(&row[lo + kb - i..kb]) {
+                *y -= x.conj() * bi;
+            }
+        }
+    }
+
+    pub fn bytes(&self) -> usize {
+        self.l.len() * std::mem::size_of::<Complex64>()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -249,6 +337,37 @@ mod tests {
         lu.solve_in_place(&mut b);
         let err = x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
         assert!(err < 1e-9, "max error {err}");
+    }
+
+    /// The banded Cholesky solves a Hermitian positive definite band system and
+    /// refuses an indefinite one.
+    #[test]
+    fn band_cholesky_solves_hermitian_systems() {
+        let (n, kb) = (30, 4);
+        let mut a = Band::<Complex64>::zeros(n, kb);
+        for i in 0..n {
+            let (lo, hi) = a.row_range(i);
+            for j in lo..=hi {
+                if j < i {
+                    let x = c(((i * 7 + j * 3) % 5) as f64 * 0.1, ((i + 2 * j) % 3) as f64 * 0.1 - 0.1);
+                    a.add(i, j, x);
+                    a.add(j, i, x.conj());
+                }
+            }
+            a.add(i, i, c(4.0, 0.0));
+        }
+        let x: Vec<Complex64> = (0..n).map(|i| c(1.0 + i as f64, -0.5 * i as f64)).collect();
+        let mut b = a.mul_vec(&x);
+        BandCholesky::factor(&a, &vec![false; n]).unwrap().solve_in_place(&mut b);
+        let err = x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+        assert!(err < 1e-11, "max error {err}");
+        let mut indefinite = a.clone();
+        indefinite.add(7, 7, c(-10.0, 0.0));
+        assert_eq!(BandCholesky::factor(&indefinite, &vec![false; n]).unwrap_err().index, 7);
+        // LU still solves the indefinite (but regular) system.
+        let mut b = indefinite.mul_vec(&x);
+        BandLu::factor(&indefinite).unwrap().solve_in_place(&mut b);
+        assert!(x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max) < 1e-10);
     }
 
     /// A singular band matrix is reported with the pivot that failed.

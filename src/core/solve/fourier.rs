@@ -1,6 +1,12 @@
-//! The fast route: one banded LU per circumferential harmonic.
+//! The fast route: one banded factorization per circumferential harmonic.
+//!
+//! `K_n` is Hermitian and, once supports and pins are imposed, positive definite
+//! (it is the second variation of a positive strain energy), so each harmonic is
+//! factorized by banded Cholesky. Should a harmonic not be positive definite (a
+//! stiffness with compressive prestress can be indefinite yet regular) it falls back
+//! to banded LU with row pivoting; only a matrix that defeats both is singular.
 
-use super::band::{Band, BandLu};
+use super::band::{Band, BandCholesky, BandLu};
 use super::rigid::{self, FreeMode};
 use crate::core::error::{CoreError, Result};
 use crate::core::progress::{check, Progress};
@@ -10,9 +16,42 @@ use num_complex::Complex64;
 /// Factorized harmonic systems, fixed and pinned unknowns replaced by identity rows.
 #[derive(Debug)]
 pub struct FourierFactor {
-    lus: Vec<BandLu>,
+    lus: Vec<HarmonicFactor>,
     /// Pinned unknowns of each harmonic (only 0 and 1 can have any).
     pins: Vec<Vec<usize>>,
+}
+
+#[derive(Debug)]
+enum HarmonicFactor {
+    Cholesky(BandCholesky),
+    Lu(BandLu),
+}
+
+impl HarmonicFactor {
+    fn new(k: &Band<Complex64>, pinned: &[bool]) -> std::result::Result<Self, super::band::SmallPivot> {
+        match BandCholesky::factor(k, pinned) {
+            Ok(c) => Ok(Self::Cholesky(c)),
+            Err(_) => {
+                let mut a = k.clone();
+                for (d, _) in pinned.iter().enumerate().filter(|(_, p)| **p) {
+                    a.pin(d);
+                }
+                BandLu::factor(&a).map(Self::Lu)
+            }
+        }
+    }
+    fn solve_in_place(&self, b: &mut [Complex64]) {
+        match self {
+            Self::Cholesky(c) => c.solve_in_place(b),
+            Self::Lu(l) => l.solve_in_place(b),
+        }
+    }
+    fn bytes(&self) -> usize {
+        match self {
+            Self::Cholesky(c) => c.bytes(),
+            Self::Lu(l) => l.bytes(),
+        }
+    }
 }
 
 impl FourierFactor {
@@ -23,11 +62,11 @@ impl FourierFactor {
         for (n, k) in harmonics.iter().enumerate() {
             let own: Vec<FreeMode> = modes.iter().filter(|m| m.harmonic == n).cloned().collect();
             let p = rigid::pins(&own);
-            let mut a = k.clone();
+            let mut pinned = vec![false; k.n];
             for &d in fixed.iter().chain(&p) {
-                a.pin(d);
+                pinned[d] = true;
             }
-            let lu = BandLu::factor(&a).map_err(|e| CoreError::Singular { harmonic: n, pivot: e.index, size: e.relative })?;
+            let lu = HarmonicFactor::new(k, &pinned).map_err(|e| CoreError::Singular { harmonic: n, pivot: e.index, size: e.relative })?;
             lus.push(lu);
             pins.push(p);
             check(progress, "factorize harmonics", n + 1, total)?;
@@ -50,6 +89,6 @@ impl FourierFactor {
     }
 
     pub fn bytes(&self) -> usize {
-        self.lus.iter().map(BandLu::bytes).sum()
+        self.lus.iter().map(HarmonicFactor::bytes).sum()
     }
 }
