@@ -2,8 +2,12 @@
 //!
 //! Each `cases/NAME.json` has `cases/NAME.expected.json` with the figures below,
 //! compared at a relative tolerance of 1e-6 (a regression guard, tighter than any
-//! physical claim; the physics is verified in `verification.rs`). To rewrite them on
-//! purpose after a deliberate change: `CARCASS_REGENERATE=1 cargo test --test cases`.
+//! physical claim; the physics is verified in `verification.rs`). "Relative" is to
+//! the largest figure of the same kind in the case (displacements, strains,
+//! curvatures, forces, moments): a figure that is zero up to round-off, such as the
+//! meridional force of a cylinder free to slide, is compared against its family's
+//! scale rather than against its own noise. To rewrite them on purpose after a
+//! deliberate change: `CARCASS_REGENERATE=1 cargo test --test cases`.
 
 use carcass::core::grid::Route;
 use carcass::core::progress::Silent;
@@ -29,7 +33,8 @@ fn figures(path: &Path) -> BTreeMap<String, f64> {
     for (name, p) in &r.summary.peaks {
         f.insert(format!("peak_{name}"), p.value);
     }
-    f.insert("start_bead_axial_force".into(), r.summary.start_bead.resultant.force[2]);
+    f.insert("start_bead_meridional".into(), r.summary.start_bead.meridional);
+    f.insert("start_bead_normal".into(), r.summary.start_bead.normal);
     f.insert("start_bead_moment".into(), r.summary.start_bead.moment);
     f.insert("max_strain".into(), r.validity.max_strain);
     f
@@ -56,9 +61,19 @@ fn cases_match_their_expected_figures() {
         let text = std::fs::read(&expected_path).unwrap_or_else(|_| panic!("{} has no {}", name, expected_path.display()));
         let expected: BTreeMap<String, f64> = serde_json::from_slice(&text).unwrap();
         assert_eq!(expected.keys().collect::<Vec<_>>(), got.keys().collect::<Vec<_>>(), "{name}: figure names");
+        let family = |k: &str| -> &'static str {
+            match k.trim_start_matches("peak_") {
+                "u" | "v" | "w" | "crown_growth" | "section_width_growth" => "displacement",
+                x if x.starts_with("eps") || x.starts_with("gamma") || x == "max_strain" => "strain",
+                x if x.starts_with("k_") => "curvature",
+                x if x.starts_with("n_") || x == "start_bead_meridional" || x == "start_bead_normal" => "force per length",
+                x if x.starts_with("m_") || x == "start_bead_moment" => "moment per length",
+                other => panic!("{other}: figure without a family"),
+            }
+        };
         for (k, e) in &expected {
             let g = got[k];
-            let scale = e.abs().max(1e-12);
+            let scale = expected.iter().filter(|(k2, _)| family(k2) == family(k)).map(|(_, v)| v.abs()).fold(0.0, f64::max).max(1e-300);
             assert!((g - e).abs() <= TOLERANCE * scale, "{name}: {k} = {g:e}, expected {e:e}");
         }
         checked += 1;
