@@ -3,4 +3,5 @@ pub mod core;
 pub mod figures;
 pub mod plot;
 pub mod report;
+pub mod service;
 pub mod spec;

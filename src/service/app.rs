@@ -1,0 +1,279 @@
+//! The server: routes and middleware, start-up, background upkeep, and graceful
+//! shutdown.
+//!
+//! Middleware, outermost first: a request id (`x-request-id`, kept when the client
+//! sent one), a tracing span carrying it with the method and matched route, the id
+//! copied onto the response, per-route latency and status metrics, and the request
+//! timeout (504 problem+json). Body size limits and every other rejection are done by
+//! the extractors (`extract`), so that all of them are problem+json.
+//!
+//! Shutdown (SIGINT, SIGTERM): the listener stops accepting, readiness turns 503,
+//! in-flight requests finish (each within the request timeout); job workers stop
+//! claiming and interrupt their running jobs, which go back to the queue to run at
+//! the next start.
+
+use super::config::{LogFormat, ServeArgs, Settings};
+use super::error::ApiError;
+use super::jobs::runner::MAX_ATTEMPTS;
+use super::store::sqlite::SqliteStore;
+use super::store::JobStore;
+use super::{health, inflation, jobs, tires, AppState};
+use anyhow::Context;
+use axum::extract::{MatchedPath, Request, State};
+use axum::http::HeaderValue;
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::serve::ListenerExt;
+use axum::Router;
+use std::future::Future;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+use tower::ServiceBuilder;
+use tower_http::request_id::{MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
+use tower_http::trace::{DefaultOnFailure, DefaultOnResponse, TraceLayer};
+use tracing::Level;
+
+/// How long shutdown waits for running jobs to stop at a progress report; a job
+/// still running then stays `running` in the store and is requeued at the next start.
+const JOB_STOP_GRACE: Duration = Duration::from_secs(10);
+/// Period of the queue gauges and the metrics upkeep.
+const HOUSEKEEPING_PERIOD: Duration = Duration::from_secs(1);
+
+/// Request ids: a per-process prefix and a counter (unique, cheap, and sortable in logs).
+#[derive(Clone)]
+struct RequestIds {
+    prefix: u32,
+    next: Arc<AtomicU64>,
+}
+
+impl RequestIds {
+    fn new() -> Self {
+        use std::hash::{BuildHasher, RandomState};
+        Self { prefix: RandomState::new().hash_one(std::process::id()) as u32, next: Arc::new(AtomicU64::new(1)) }
+    }
+}
+
+impl MakeRequestId for RequestIds {
+    fn make_request_id<B>(&mut self, _: &axum::http::Request<B>) -> Option<RequestId> {
+        let n = self.next.fetch_add(1, Ordering::Relaxed);
+        HeaderValue::from_str(&format!("{:08x}-{n:06}", self.prefix)).ok().map(RequestId::new)
+    }
+}
+
+async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let start = Instant::now();
+    let method = req.method().clone();
+    let route = req.extensions().get::<MatchedPath>().cloned();
+    let response = next.run(req).await;
+    let route = route.as_ref().map_or("unmatched", MatchedPath::as_str);
+    state.metrics.http(method.as_str(), route, response.status().as_u16(), start.elapsed().as_secs_f64());
+    response
+}
+
+async fn timeout(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let limit = state.settings.request_timeout;
+    match tokio::time::timeout(limit, next.run(req)).await {
+        Ok(response) => response,
+        Err(_) => {
+            tracing::warn!(timeout_s = limit.as_secs_f64(), "request timed out");
+            ApiError::timeout(limit).into_response()
+        }
+    }
+}
+
+async fn not_found(req: Request) -> ApiError {
+    ApiError::not_found(format!("no route for {}", req.uri().path()))
+}
+
+async fn method_not_allowed() -> ApiError {
+    ApiError::method_not_allowed()
+}
+
+/// Every route of the API, with its middleware.
+pub fn router(state: AppState) -> Router {
+    let request_span = |req: &axum::http::Request<axum::body::Body>| {
+        let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
+        let route = req.extensions().get::<MatchedPath>().map_or("unmatched", MatchedPath::as_str);
+        tracing::info_span!("request", id, method = %req.method(), route, uri = %req.uri())
+    };
+    let layers = ServiceBuilder::new()
+        .layer(SetRequestIdLayer::x_request_id(RequestIds::new()))
+        .layer(
+            TraceLayer::new_for_http()
+                .make_span_with(request_span)
+                .on_response(DefaultOnResponse::new().level(Level::DEBUG).latency_unit(tower_http::LatencyUnit::Micros))
+                .on_failure(DefaultOnFailure::new().level(Level::WARN)),
+        )
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(middleware::from_fn_with_state(state.clone(), observe))
+        .layer(middleware::from_fn_with_state(state.clone(), timeout));
+    Router::new()
+        .route("/v1/tires", post(tires::create).get(tires::list))
+        .route("/v1/tires/{id}", get(tires::get).delete(tires::delete))
+        .route("/v1/tires/{id}/inflation", get(inflation::inflate_query).post(inflation::inflate_body))
+        .route("/v1/tires/{id}/axle-force", post(inflation::axle_force))
+        .route("/v1/tires/{id}/plots", get(inflation::plots))
+        .route("/v1/tires/{id}/plots/{file}", get(inflation::plot))
+        .route("/v1/jobs", post(jobs::submit).get(jobs::list))
+        .route("/v1/jobs/{id}", get(jobs::get))
+        .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/result", get(jobs::result))
+        .route("/healthz", get(health::healthz))
+        .route("/readyz", get(health::readyz))
+        .route("/metrics", get(health::metrics))
+        .route("/openapi.yaml", get(health::openapi))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(layers)
+        .with_state(state)
+}
+
+/// A bound, ready server.
+pub struct Application {
+    listener: TcpListener,
+    addr: SocketAddr,
+    state: AppState,
+}
+
+impl Application {
+    /// Opens the store (recovering jobs a previous process left running), loads the
+    /// tires, and binds the listener (port 0 picks a free port).
+    pub async fn build(settings: Settings) -> anyhow::Result<Self> {
+        let store = Arc::new(SqliteStore::open(&settings.data_dir)?);
+        let recovered = store.recover(MAX_ATTEMPTS).await?;
+        if recovered != Default::default() {
+            tracing::info!(requeued = recovered.requeued, failed = recovered.failed, cancelled = recovered.cancelled, "recovered jobs left running");
+        }
+        let listener = TcpListener::bind(settings.bind).await.with_context(|| format!("cannot listen on {}", settings.bind))?;
+        let addr = listener.local_addr()?;
+        let state = AppState::new(settings, store.clone(), store).await?;
+        Ok(Self { listener, addr, state })
+    }
+
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    pub fn state(&self) -> &AppState {
+        &self.state
+    }
+
+    /// Serves until `shutdown` completes, then shuts down gracefully.
+    pub async fn run_until(self, shutdown: impl Future<Output = ()> + Send + 'static) -> anyhow::Result<()> {
+        let state = self.state;
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let workers = state.runner.start(state.settings.workers, stop_rx.clone());
+        let upkeep = tokio::spawn(housekeeping(state.clone(), stop_rx));
+        let listener = self.listener.tap_io(|tcp| {
+            // Answers are one write each; do not hold them back for more.
+            let _ = tcp.set_nodelay(true);
+        });
+        tracing::info!(addr = %self.addr, "listening");
+        let on_signal = {
+            let state = state.clone();
+            async move {
+                shutdown.await;
+                tracing::info!("shutting down: finishing in-flight requests; running jobs go back to the queue");
+                state.begin_shutdown();
+                let _ = stop_tx.send(true);
+            }
+        };
+        axum::serve(listener, router(state.clone())).with_graceful_shutdown(on_signal).await?;
+        let all = join_all(workers);
+        if tokio::time::timeout(JOB_STOP_GRACE, all).await.is_err() {
+            tracing::warn!("a job did not stop in time; it is requeued at the next start");
+        }
+        let _ = upkeep.await;
+        tracing::info!("stopped");
+        Ok(())
+    }
+}
+
+async fn join_all(handles: Vec<tokio::task::JoinHandle<()>>) {
+    for h in handles {
+        let _ = h.await;
+    }
+}
+
+/// Queue gauges, metrics upkeep, and the retention sweep.
+async fn housekeeping(state: AppState, mut stop: watch::Receiver<bool>) {
+    let retention = state.settings.job_retention;
+    let sweep_every = (retention / 4).clamp(Duration::from_secs(1), Duration::from_secs(60));
+    let mut tick = tokio::time::interval(HOUSEKEEPING_PERIOD);
+    let mut last_sweep: Option<Instant> = None;
+    while !*stop.borrow() {
+        tokio::select! {
+            _ = tick.tick() => {}
+            _ = stop.changed() => continue,
+        }
+        match state.jobs.counts().await {
+            Ok(c) => {
+                state.metrics.queue_depth.set(c.queued as f64);
+                state.metrics.jobs_running.set(c.running as f64);
+            }
+            Err(e) => tracing::warn!(error = %e, "cannot count jobs"),
+        }
+        state.metrics.upkeep();
+        if last_sweep.is_none_or(|t| t.elapsed() >= sweep_every) {
+            last_sweep = Some(Instant::now());
+            let before = super::clock::now_ms() - retention.as_millis() as i64;
+            match state.jobs.sweep(before).await {
+                Ok(0) => {}
+                Ok(n) => tracing::info!(jobs = n, "finished jobs past their retention deleted"),
+                Err(e) => tracing::warn!(error = %e, "retention sweep failed"),
+            }
+        }
+    }
+}
+
+/// Completes at SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let interrupt = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = interrupt => {}
+        _ = terminate => {}
+    }
+}
+
+fn init_logging(format: LogFormat) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    // A second initialisation (tests calling `run` twice) keeps the first subscriber.
+    let _ = match format {
+        LogFormat::Text => builder.try_init(),
+        LogFormat::Json => builder.json().with_current_span(true).with_span_list(true).flatten_event(true).try_init(),
+    };
+}
+
+/// `carcass serve`: runs the service until SIGINT or SIGTERM.
+pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    init_logging(args.log_format);
+    let settings = Settings::from(&args);
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("carcass").build()?;
+    let result = runtime.block_on(async {
+        let app = Application::build(settings).await?;
+        app.run_until(shutdown_signal()).await
+    });
+    // A solve still running on the blocking pool (a request that timed out) is not
+    // waited for: its answer has nowhere to go.
+    runtime.shutdown_timeout(Duration::from_secs(1));
+    result
+}

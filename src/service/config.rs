@@ -1,0 +1,198 @@
+//! Configuration: the `carcass serve` flags (each also read from a `CARCASS_*`
+//! environment variable) and the validated [`Settings`] the service runs with.
+
+use std::fmt;
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::Duration;
+
+const DEFAULT_BIND: &str = "127.0.0.1:8080";
+const DEFAULT_DATA_DIR: &str = "./data";
+const DEFAULT_CACHE_MIB: u64 = 1024;
+const DEFAULT_REPORT_CACHE_MIB: u64 = 64;
+const DEFAULT_WORKERS: usize = 1;
+const DEFAULT_QUEUE_CAPACITY: usize = 64;
+const DEFAULT_JOB_MEMORY_MIB: u64 = 8192;
+const DEFAULT_BODY_LIMIT_KIB: usize = 1024;
+const DEFAULT_COMPUTE_BACKLOG: usize = 16;
+const DEFAULT_JOB_RETENTION: Span = Span(Duration::from_secs(24 * 3600));
+const DEFAULT_REQUEST_TIMEOUT: Span = Span(Duration::from_secs(30));
+
+/// Log line format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    #[default]
+    Text,
+    /// One JSON object per line, with the span fields (request id, job id).
+    Json,
+}
+
+/// A duration on the command line: `500ms`, `30s`, `15m`, `24h`, `7d`, or bare seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Span(pub Duration);
+
+impl FromStr for Span {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let s = s.trim();
+        let split = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
+        let (digits, unit) = s.split_at(split);
+        let n: u64 = digits.parse().map_err(|_| format!("'{s}' is not a duration such as 500ms, 30s, 15m, 24h or 7d"))?;
+        let per_unit_ms = match unit {
+            "ms" => 1,
+            "" | "s" => 1_000,
+            "m" => 60_000,
+            "h" => 3_600_000,
+            "d" => 86_400_000,
+            _ => return Err(format!("'{s}': unknown unit '{unit}' (use ms, s, m, h or d)")),
+        };
+        Ok(Span(Duration::from_millis(n.saturating_mul(per_unit_ms))))
+    }
+}
+
+impl fmt::Display for Span {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ms = self.0.as_millis();
+        for (unit, size) in [("d", 86_400_000), ("h", 3_600_000), ("m", 60_000), ("s", 1_000)] {
+            if ms >= size && ms % size == 0 {
+                return write!(f, "{}{unit}", ms / size);
+            }
+        }
+        write!(f, "{ms}ms")
+    }
+}
+
+/// Flags of `carcass serve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "CARCASS_BIND", default_value = DEFAULT_BIND)]
+    pub bind: SocketAddr,
+    /// Directory of the embedded store (SQLite database `carcass.sqlite3`); created if missing.
+    #[arg(long, env = "CARCASS_DATA_DIR", default_value = DEFAULT_DATA_DIR)]
+    pub data_dir: PathBuf,
+    /// Memory budget of the factorization cache, MiB. Also the largest factorization a
+    /// synchronous request may need; larger grids go through a job.
+    #[arg(long, env = "CARCASS_CACHE_MIB", default_value_t = DEFAULT_CACHE_MIB)]
+    pub cache_mib: u64,
+    /// Memory budget of the rendered-report cache, MiB (0 disables it).
+    #[arg(long, env = "CARCASS_REPORT_CACHE_MIB", default_value_t = DEFAULT_REPORT_CACHE_MIB)]
+    pub report_cache_mib: u64,
+    /// Job workers: full solves that run at once, apart from the request path.
+    #[arg(long, env = "CARCASS_WORKERS", default_value_t = DEFAULT_WORKERS, value_parser = at_least_one)]
+    pub workers: usize,
+    /// Unfinished jobs (queued and running) accepted before submissions get 429.
+    #[arg(long, env = "CARCASS_QUEUE_CAPACITY", default_value_t = DEFAULT_QUEUE_CAPACITY, value_parser = at_least_one)]
+    pub queue_capacity: usize,
+    /// How long a finished job and its result are kept (e.g. 24h, 7d).
+    #[arg(long, env = "CARCASS_JOB_RETENTION", default_value_t = DEFAULT_JOB_RETENTION)]
+    pub job_retention: Span,
+    /// Largest factorization a job may need, MiB.
+    #[arg(long, env = "CARCASS_JOB_MEMORY_MIB", default_value_t = DEFAULT_JOB_MEMORY_MIB)]
+    pub job_memory_mib: u64,
+    /// Largest request body, KiB.
+    #[arg(long, env = "CARCASS_BODY_LIMIT_KIB", default_value_t = DEFAULT_BODY_LIMIT_KIB, value_parser = at_least_one)]
+    pub body_limit_kib: usize,
+    /// Time a request may take before it is answered 504 (a factorization it started
+    /// goes on and lands in the cache).
+    #[arg(long, env = "CARCASS_REQUEST_TIMEOUT", default_value_t = DEFAULT_REQUEST_TIMEOUT)]
+    pub request_timeout: Span,
+    /// Solves and factorizations the request path runs at once [default: the number of cores].
+    #[arg(long, env = "CARCASS_COMPUTE_CONCURRENCY", value_parser = at_least_one)]
+    pub compute_concurrency: Option<usize>,
+    /// Requests that may wait for a compute slot; past that, 503 with Retry-After.
+    #[arg(long, env = "CARCASS_COMPUTE_BACKLOG", default_value_t = DEFAULT_COMPUTE_BACKLOG)]
+    pub compute_backlog: usize,
+    /// Log format; the filter comes from RUST_LOG (default "info").
+    #[arg(long, env = "CARCASS_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(_) => Err("must be at least 1".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// What the service runs with, in plain units.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    pub bind: SocketAddr,
+    pub data_dir: PathBuf,
+    pub cache_bytes: u64,
+    pub report_cache_bytes: u64,
+    pub workers: usize,
+    pub queue_capacity: usize,
+    pub job_retention: Duration,
+    pub job_memory_bytes: u64,
+    pub body_limit_bytes: usize,
+    pub request_timeout: Duration,
+    pub compute_concurrency: usize,
+    pub compute_backlog: usize,
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            bind: DEFAULT_BIND.parse().expect("a valid default address"),
+            data_dir: PathBuf::from(DEFAULT_DATA_DIR),
+            cache_bytes: DEFAULT_CACHE_MIB << 20,
+            report_cache_bytes: DEFAULT_REPORT_CACHE_MIB << 20,
+            workers: DEFAULT_WORKERS,
+            queue_capacity: DEFAULT_QUEUE_CAPACITY,
+            job_retention: DEFAULT_JOB_RETENTION.0,
+            job_memory_bytes: DEFAULT_JOB_MEMORY_MIB << 20,
+            body_limit_bytes: DEFAULT_BODY_LIMIT_KIB << 10,
+            request_timeout: DEFAULT_REQUEST_TIMEOUT.0,
+            compute_concurrency: cores(),
+            compute_backlog: DEFAULT_COMPUTE_BACKLOG,
+        }
+    }
+}
+
+impl From<&ServeArgs> for Settings {
+    fn from(a: &ServeArgs) -> Self {
+        Self {
+            bind: a.bind,
+            data_dir: a.data_dir.clone(),
+            cache_bytes: a.cache_mib << 20,
+            report_cache_bytes: a.report_cache_mib << 20,
+            workers: a.workers,
+            queue_capacity: a.queue_capacity,
+            job_retention: a.job_retention.0,
+            job_memory_bytes: a.job_memory_mib << 20,
+            body_limit_bytes: a.body_limit_kib << 10,
+            request_timeout: a.request_timeout.0,
+            compute_concurrency: a.compute_concurrency.unwrap_or_else(cores),
+            compute_backlog: a.compute_backlog,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Span;
+    use std::time::Duration;
+
+    #[test]
+    fn spans_parse_and_print_back() {
+        for (text, ms) in [("500ms", 500), ("30s", 30_000), ("45", 45_000), ("15m", 900_000), ("24h", 86_400_000), ("7d", 604_800_000)] {
+            let span: Span = text.parse().unwrap();
+            assert_eq!(span.0, Duration::from_millis(ms), "{text}");
+            let again: Span = span.to_string().parse().unwrap();
+            assert_eq!(again, span);
+        }
+        assert_eq!(Span(Duration::from_secs(90)).to_string(), "90s");
+        assert!("3 weeks".parse::<Span>().is_err());
+        assert!("h".parse::<Span>().is_err());
+    }
+}

@@ -1,0 +1,324 @@
+//! The synchronous solves of a stored tire: inflation, plots, and the axle-force
+//! route reserved for the loaded-tire physics.
+//!
+//! An inflation answer comes, cheapest first, from the rendered-report cache, from a
+//! cached factorization plus one back-substitution, or from a new factorization
+//! (shared with any concurrent request for the same system). Two response headers
+//! say which: `x-carcass-cache` (`hit`: no factorization was needed; `miss`: this
+//! request factorized; `joined`: it waited for another request's factorization) and
+//! `x-carcass-report-cache` (`hit` or `miss`).
+
+use super::cache::{Lookup, ReportKey, SystemKey};
+use super::error::{ApiError, Problem};
+use super::extract::{Body, PathParams, Query};
+use super::tires::TireEntry;
+use super::AppState;
+use crate::core::grid::{Grid, Route};
+use crate::core::solution::Solution;
+use crate::core::tire::Loads;
+use crate::figures::{inflation_figures, FIGURES};
+use crate::report::{Detail, SolveReport, UnitLabels, WrenchReport};
+use crate::spec::{GridSpec, RouteSpec};
+use axum::body::Body as ResponseBody;
+use axum::extract::State;
+use axum::http::{header, HeaderName, HeaderValue};
+use axum::response::Response;
+use axum::Json;
+use bytes::Bytes;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::Instant;
+use utoipa::{IntoParams, ToSchema};
+
+pub const CACHE_HEADER: HeaderName = HeaderName::from_static("x-carcass-cache");
+pub const REPORT_CACHE_HEADER: HeaderName = HeaderName::from_static("x-carcass-report-cache");
+
+/// An inflation solve of a stored tire.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct InflationRequest {
+    /// Inflation pressure in the tire's units (psi or Pa), positive.
+    pub pressure: f64,
+    /// Grid of the solve; the tire's own when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridSpec>,
+    #[serde(default)]
+    pub route: RouteSpec,
+    #[serde(default)]
+    pub detail: Detail,
+}
+
+/// The same as [`InflationRequest`], as query parameters.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct InflationQuery {
+    /// Inflation pressure in the tire's units (psi or Pa), positive.
+    pub pressure: f64,
+    /// Meridian nodes; the tire's own grid when absent.
+    pub n_phi: Option<usize>,
+    /// Circumferential nodes; the tire's own grid when absent.
+    pub n_xi: Option<usize>,
+    #[param(inline)]
+    pub route: Option<RouteSpec>,
+    #[param(inline)]
+    pub detail: Option<Detail>,
+}
+
+/// Where an input came from, for the error's field path and type.
+#[derive(Clone, Copy)]
+enum Source {
+    Body,
+    Query,
+}
+
+impl Source {
+    fn invalid(self, field: &str, detail: String) -> ApiError {
+        match self {
+            Source::Body => ApiError::invalid_body(field, detail),
+            Source::Query => ApiError::invalid_query(field, detail),
+        }
+    }
+}
+
+fn check_pressure(p: f64, source: Source) -> Result<f64, ApiError> {
+    if p.is_finite() && p > 0.0 {
+        Ok(p)
+    } else {
+        Err(source.invalid("pressure", format!("pressure must be a positive number, got {p}")))
+    }
+}
+
+/// The grid of a request, checked, and within the request path's budget.
+fn resolve_grid(tire: &TireEntry, n_phi: Option<usize>, n_xi: Option<usize>, route: Route, source: Source, budget: u64) -> Result<Grid, ApiError> {
+    let (n_phi, n_xi) = (n_phi.unwrap_or(tire.grid.n_phi), n_xi.unwrap_or(tire.grid.n_xi));
+    let grid = match source {
+        Source::Body => Grid::new(n_phi, n_xi, "grid")?,
+        Source::Query => Grid::new(n_phi, n_xi, "").map_err(|e| match e {
+            crate::core::CoreError::InvalidSpec { field, message } => ApiError::invalid_query(field.trim_start_matches('.'), message),
+            other => other.into(),
+        })?,
+    };
+    grid.check_budget(route, budget)?;
+    Ok(grid)
+}
+
+struct Solve {
+    pressure: f64,
+    grid: Grid,
+    route: Route,
+    detail: Detail,
+}
+
+fn json_response(body: Bytes, lookup: Lookup, report_hit: bool) -> Response {
+    let mut r = Response::new(ResponseBody::from(body));
+    let h = r.headers_mut();
+    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/json"));
+    h.insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
+    h.insert(REPORT_CACHE_HEADER, HeaderValue::from_static(if report_hit { "hit" } else { "miss" }));
+    r
+}
+
+async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Response, ApiError> {
+    let key = SystemKey { tire: Arc::clone(&tire.id), grid: s.grid, route: s.route };
+    let report_key = ReportKey::new(key.clone(), s.pressure, s.detail);
+    if let Some(body) = state.reports.get(&report_key) {
+        return Ok(json_response(body, Lookup::Hit, true));
+    }
+    let _admission = state.compute.admit()?;
+    let (system, lookup) = state.system(&tire, key).await?;
+    let metrics = Arc::clone(&state.metrics);
+    let units = tire.tire.units;
+    let body = state
+        .compute
+        .run(move || -> Result<Bytes, ApiError> {
+            let start = Instant::now();
+            let solution = Solution::solve(&system, &Loads::pressure(s.pressure))?;
+            let solved = start.elapsed().as_secs_f64();
+            let report = SolveReport::new(&system, units, s.pressure, &solution, s.detail);
+            let body = serde_json::to_vec(&report).map_err(ApiError::internal)?;
+            let reported = start.elapsed().as_secs_f64() - solved;
+            metrics.solve_stage("solve", "request", solved);
+            metrics.solve_stage("report", "request", reported);
+            tracing::debug!(solve_ms = solved * 1e3, report_ms = reported * 1e3, bytes = body.len(), "inflation solved");
+            Ok(Bytes::from(body))
+        })
+        .await??;
+    state.reports.insert(report_key, body.clone());
+    Ok(json_response(body, lookup, false))
+}
+
+/// Inflate a tire (query parameters; the form for curl and load tests).
+#[utoipa::path(get, path = "/v1/tires/{id}/inflation", tag = "solves", params(("id" = String, Path, description = "Tire id"), InflationQuery),
+    responses(
+        (status = 200, description = "The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached", body = SolveReport),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad parameter, grid over the budget, or a physics error (unrestrained, singular)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn inflate_query(State(state): State<AppState>, PathParams(id): PathParams<String>, Query(q): Query<InflationQuery>) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let route: Route = q.route.unwrap_or_default().into();
+    let s = Solve {
+        pressure: check_pressure(q.pressure, Source::Query)?,
+        grid: resolve_grid(&tire, q.n_phi, q.n_xi, route, Source::Query, state.settings.cache_bytes)?,
+        route,
+        detail: q.detail.unwrap_or_default(),
+    };
+    inflate(state, tire, s).await
+}
+
+/// Inflate a tire.
+#[utoipa::path(post, path = "/v1/tires/{id}/inflation", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = InflationRequest,
+    responses(
+        (status = 200, description = "The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached", body = SolveReport),
+        (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad field, grid over the budget, or a physics error (unrestrained, singular)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn inflate_body(State(state): State<AppState>, PathParams(id): PathParams<String>, Body(req): Body<InflationRequest>) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let route: Route = req.route.into();
+    let s = Solve {
+        pressure: check_pressure(req.pressure, Source::Body)?,
+        grid: resolve_grid(&tire, req.grid.map(|g| g.n_phi), req.grid.map(|g| g.n_xi), route, Source::Body, state.settings.cache_bytes)?,
+        route,
+        detail: req.detail,
+    };
+    inflate(state, tire, s).await
+}
+
+/// Axle forces of a tire inflated and pressed on a flat road.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AxleForceRequest {
+    /// Inflation pressure in the tire's units, positive.
+    pub pressure: f64,
+    /// Vertical load on the axle in the tire's force units, not negative.
+    pub vertical_load: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridSpec>,
+    #[serde(default)]
+    pub route: RouteSpec,
+}
+
+/// The contact patch on the road.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct ContactPatch {
+    pub length: f64,
+    pub width: f64,
+    pub area: f64,
+    pub peak_pressure: f64,
+}
+
+/// The answer of an axle-force solve (the schema the loaded-tire physics will fill).
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct AxleForceReport {
+    pub units: UnitLabels,
+    pub pressure: f64,
+    pub vertical_load: f64,
+    /// Axle drop from the unloaded inflated tire to the loaded one.
+    pub vertical_deflection: f64,
+    /// Vertical load over deflection at this load.
+    pub vertical_stiffness: f64,
+    pub contact: ContactPatch,
+    /// Force and moment the road exerts on the axle.
+    pub axle: WrenchReport,
+}
+
+/// Axle forces for a pressure and a vertical load (not implemented yet: 501).
+#[utoipa::path(post, path = "/v1/tires/{id}/axle-force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
+    responses(
+        (status = 200, description = "Axle forces (once the loaded-tire physics lands)", body = AxleForceReport),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad field", body = Problem, content_type = "application/problem+json"),
+        (status = 501, description = "The loaded-tire physics is not implemented yet", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn axle_force(State(state): State<AppState>, PathParams(id): PathParams<String>, Body(req): Body<AxleForceRequest>) -> Result<Json<AxleForceReport>, ApiError> {
+    let tire = state.tires.require(&id)?;
+    check_pressure(req.pressure, Source::Body)?;
+    if !(req.vertical_load.is_finite() && req.vertical_load >= 0.0) {
+        return Err(ApiError::invalid_body("vertical_load", format!("vertical_load must be a non-negative number, got {}", req.vertical_load)));
+    }
+    resolve_grid(&tire, req.grid.map(|g| g.n_phi), req.grid.map(|g| g.n_xi), req.route.into(), Source::Body, state.settings.cache_bytes)?;
+    Err(ApiError::not_implemented(
+        "axle forces need the loaded-tire physics (road contact and the nonlinear deflection it brings), which is not implemented yet; \
+         the request was valid, and the route and its schema will stay as they are",
+    ))
+}
+
+/// A figure of a tire's inflation.
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct FigureLink {
+    pub name: String,
+    /// The SVG; add `?pressure=` (and optionally n_phi, n_xi, route).
+    pub href: String,
+}
+
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct FigureList {
+    pub figures: Vec<FigureLink>,
+}
+
+/// Query of a figure.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct PlotQuery {
+    /// Inflation pressure in the tire's units, positive.
+    pub pressure: f64,
+    pub n_phi: Option<usize>,
+    pub n_xi: Option<usize>,
+    #[param(inline)]
+    pub route: Option<RouteSpec>,
+}
+
+/// The figures a tire's inflation can be drawn as.
+#[utoipa::path(get, path = "/v1/tires/{id}/plots", tag = "plots", params(("id" = String, Path, description = "Tire id")),
+    responses(
+        (status = 200, body = FigureList),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn plots(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Json<FigureList>, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let figures = FIGURES.iter().map(|name| FigureLink { name: name.to_string(), href: format!("/v1/tires/{}/plots/{name}.svg", tire.id) }).collect();
+    Ok(Json(FigureList { figures }))
+}
+
+/// One figure of a tire's inflation, as SVG (cross-section, displacements, strains, forces, moments).
+#[utoipa::path(get, path = "/v1/tires/{id}/plots/{file}", tag = "plots",
+    params(("id" = String, Path, description = "Tire id"), ("file" = String, Path, description = "Figure name with `.svg`, e.g. `cross-section.svg`"), PlotQuery),
+    responses(
+        (status = 200, description = "An SVG document", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such tire or figure", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn plot(State(state): State<AppState>, PathParams((id, file)): PathParams<(String, String)>, Query(q): Query<PlotQuery>) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let name = file
+        .strip_suffix(".svg")
+        .and_then(|n| FIGURES.iter().copied().find(|f| *f == n))
+        .ok_or_else(|| ApiError::not_found(format!("no figure {file}; the figures are {}", FIGURES.map(|f| format!("{f}.svg")).join(", "))))?;
+    let route: Route = q.route.unwrap_or_default().into();
+    let pressure = check_pressure(q.pressure, Source::Query)?;
+    let grid = resolve_grid(&tire, q.n_phi, q.n_xi, route, Source::Query, state.settings.cache_bytes)?;
+    let _admission = state.compute.admit()?;
+    let (system, lookup) = state.system(&tire, SystemKey { tire: Arc::clone(&tire.id), grid, route }).await?;
+    let units = tire.tire.units;
+    let svg = state
+        .compute
+        .run(move || -> Result<String, ApiError> {
+            let solution = Solution::solve(&system, &Loads::pressure(pressure))?;
+            let figure = inflation_figures(&system, &solution, units).into_iter().find(|(n, _)| *n == name);
+            figure.map(|(_, svg)| svg).ok_or_else(|| ApiError::internal(format!("figure {name} is listed but was not drawn")))
+        })
+        .await??;
+    let mut r = Response::new(ResponseBody::from(svg));
+    r.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"));
+    r.headers_mut().insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
+    Ok(r)
+}

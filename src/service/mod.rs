@@ -1,0 +1,40 @@
+//! The tire-force service: `carcass serve`, an HTTP/JSON API over the numerical core.
+//!
+//! The service calls the core, never the other way round. Solves run on tokio's
+//! blocking pool, never on the async runtime.
+//!
+//! # Layout
+//! - [`config`]: the `serve` flags ([`ServeArgs`], each also a `CARCASS_*` variable)
+//!   and the [`Settings`] they become.
+//! - [`app`]: routes, middleware, start-up, graceful shutdown ([`Application`], [`run`]).
+//! - [`state`]: what handlers share, and how the request path gets a factorization.
+//! - [`tires`], [`inflation`], [`jobs`], [`health`]: the handlers, by resource.
+//! - [`cache`]: factorizations by (tire, grid, route), single flight, LRU by bytes;
+//!   rendered reports.
+//! - [`compute`]: the request path's bounded solver slots and load shedding.
+//! - [`jobs::runner`]: the job workers.
+//! - [`store`]: the persistence traits and their SQLite implementation.
+//! - [`error`]: problem+json; [`extract`]: extractors that reject with it.
+//! - [`metrics`]: Prometheus figures; [`openapi`]: the generated API description.
+//! - [`clock`]: wall-clock timestamps as stored and shown.
+
+pub mod app;
+pub mod cache;
+pub mod clock;
+pub mod compute;
+pub mod config;
+pub mod error;
+pub mod extract;
+pub mod health;
+pub mod inflation;
+pub mod jobs;
+pub mod metrics;
+pub mod openapi;
+pub mod state;
+pub mod store;
+pub mod tires;
+
+pub use app::{router, run, Application};
+pub use config::{LogFormat, ServeArgs, Settings};
+pub use openapi::yaml as openapi_yaml;
+pub use state::AppState;

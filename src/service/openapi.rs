@@ -1,0 +1,56 @@
+//! The OpenAPI document, generated from the handlers' annotations and the wire
+//! types. `api/openapi.yaml` is this document checked in; the `openapi_document_is_current`
+//! test in `tests/api.rs` fails when the two differ, and rewrites the file when run with
+//! `CARCASS_REGENERATE=1`.
+
+use super::error::Problem;
+use super::health::{Health, Readiness};
+use super::inflation::{AxleForceReport, AxleForceRequest, ContactPatch, FigureLink, FigureList, InflationRequest};
+use super::jobs::{Job, JobLinks, JobList, JobRequest, JobTimings};
+use super::store::{JobProgress, JobState, StageTimings};
+use super::tires::{TireDetail, TireLinks, TireList, TireSummary};
+use utoipa::OpenApi;
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "carcass",
+        description = "Physics-based tire forces: a laminated thin-shell tire model solved by finite differences.
+
+Errors are RFC 9457 problem details (`application/problem+json`). Their `type` is one of
+`urn:carcass:problem:` followed by: `malformed-json` (400), `invalid-body`, `invalid-query`,
+`invalid-spec`, `grid-too-large`, `unrestrained`, `singular` (422, with `field` naming the JSON
+path or query parameter where one is to blame), `not-found` (404), `method-not-allowed` (405),
+`conflict` (409), `body-too-large` (413), `unsupported-media-type` (415), `queue-full` (429, with
+Retry-After), `internal` (500), `interrupted` (a job's error after repeated crashes),
+`not-implemented` (501), `overloaded`, `shutting-down`, `not-ready` (503, with Retry-After),
+`timeout` (504).
+
+Every response carries `x-request-id` (the request's own, when it sent one), under which the
+service logs."
+    ),
+    paths(
+        super::tires::create, super::tires::list, super::tires::get, super::tires::delete,
+        super::inflation::inflate_query, super::inflation::inflate_body, super::inflation::axle_force,
+        super::inflation::plots, super::inflation::plot,
+        super::jobs::submit, super::jobs::list, super::jobs::get, super::jobs::cancel, super::jobs::result,
+        super::health::healthz, super::health::readyz, super::health::metrics, super::health::openapi,
+    ),
+    components(schemas(
+        Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleForceReport, ContactPatch,
+        FigureLink, FigureList, JobRequest, Job, JobList, JobLinks, JobTimings, JobState, JobProgress, StageTimings, Health, Readiness,
+    )),
+    tags(
+        (name = "tires", description = "Tire specs, content-addressed"),
+        (name = "solves", description = "Synchronous solves of a stored tire"),
+        (name = "plots", description = "The solver's figures as SVG"),
+        (name = "jobs", description = "Full solves in the background, persisted"),
+        (name = "operations", description = "Probes, metrics, this document"),
+    )
+)]
+pub struct ApiDoc;
+
+/// The document as YAML, as checked in at `api/openapi.yaml`.
+pub fn yaml() -> String {
+    ApiDoc::openapi().to_yaml().expect("the OpenAPI document serialises to YAML")
+}

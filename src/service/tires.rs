@@ -1,0 +1,232 @@
+//! Tire specs: the registry (an in-memory map over the store) and `/v1/tires`.
+//!
+//! A tire's id is its content address ([`TireSpec::id`]): the same spec, whatever
+//! its formatting or key order, gets the same id. Creating a spec that is already
+//! stored answers 200 with the existing tire; a new one answers 201. Specs are
+//! validated once, at creation; the validated [`Tire`] stays in memory beside the
+//! spec, so the request path never re-validates or touches the store.
+
+use super::clock::{now_ms, rfc3339};
+use super::error::{ApiError, Problem};
+use super::extract::{Body, PathParams, Query};
+use super::store::{TireRecord, TireStore};
+use super::AppState;
+use crate::core::grid::Grid;
+use crate::core::tire::Tire;
+use crate::spec::{GridSpec, TireSpec, UnitsSpec};
+use axum::extract::State;
+use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::{Arc, RwLock};
+use utoipa::{IntoParams, ToSchema};
+
+/// A stored, validated tire.
+pub struct TireEntry {
+    pub id: Arc<str>,
+    pub spec: TireSpec,
+    pub tire: Tire,
+    /// The spec's default grid.
+    pub grid: Grid,
+    pub created_ms: i64,
+}
+
+pub struct Tires {
+    map: RwLock<HashMap<Arc<str>, Arc<TireEntry>>>,
+    store: Arc<dyn TireStore>,
+}
+
+fn entry(spec: TireSpec, created_ms: i64) -> Result<TireEntry, ApiError> {
+    let tire = spec.validate()?;
+    let grid = spec.grid()?;
+    Ok(TireEntry { id: spec.id().into(), spec, tire, grid, created_ms })
+}
+
+impl Tires {
+    /// Loads every stored spec. One that no longer validates (the physics' checks
+    /// grew stricter since it was stored) is logged and left out.
+    pub async fn load(store: Arc<dyn TireStore>) -> anyhow::Result<Self> {
+        let mut map = HashMap::new();
+        for rec in store.tires().await? {
+            match TireSpec::from_json(rec.spec_json.as_bytes()).map_err(|e| e.to_string()).and_then(|s| entry(s, rec.created_ms).map_err(|e| e.problem().detail)) {
+                Ok(e) => {
+                    map.insert(Arc::clone(&e.id), Arc::new(e));
+                }
+                Err(why) => tracing::warn!(tire = %rec.id, %why, "stored tire no longer validates; not served"),
+            }
+        }
+        tracing::info!(tires = map.len(), "tires loaded");
+        Ok(Self { map: RwLock::new(map), store })
+    }
+
+    pub fn get(&self, id: &str) -> Option<Arc<TireEntry>> {
+        self.map.read().unwrap_or_else(|e| e.into_inner()).get(id).cloned()
+    }
+
+    /// The tire, or 404.
+    pub fn require(&self, id: &str) -> Result<Arc<TireEntry>, ApiError> {
+        self.get(id).ok_or_else(|| ApiError::not_found(format!("no tire with id {id}")))
+    }
+
+    pub fn count(&self) -> usize {
+        self.map.read().unwrap_or_else(|e| e.into_inner()).len()
+    }
+
+    fn all(&self) -> Vec<Arc<TireEntry>> {
+        let mut all: Vec<_> = self.map.read().unwrap_or_else(|e| e.into_inner()).values().cloned().collect();
+        all.sort_by(|a, b| a.created_ms.cmp(&b.created_ms).then_with(|| a.id.cmp(&b.id)));
+        all
+    }
+}
+
+/// Links from a tire.
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct TireLinks {
+    #[serde(rename = "self")]
+    pub this: String,
+    /// GET with `?pressure=`, or POST an `InflationRequest`.
+    pub inflation: String,
+    pub plots: String,
+}
+
+/// A tire, without its spec.
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct TireSummary {
+    /// Content address of the spec (32 hex digits).
+    pub id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub units: UnitsSpec,
+    /// The grid solves use unless a request names one.
+    pub grid: GridSpec,
+    /// RFC 3339.
+    pub created_at: String,
+    pub links: TireLinks,
+}
+
+/// A tire and its spec.
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct TireDetail {
+    #[serde(flatten)]
+    pub tire: TireSummary,
+    pub spec: TireSpec,
+}
+
+#[derive(Debug, Serialize, Deserialize, ToSchema)]
+pub struct TireList {
+    pub tires: Vec<TireSummary>,
+    /// Tires stored in all, beyond this page too.
+    pub total: usize,
+}
+
+/// Paging of a list.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct Page {
+    /// Items to return, 1 to 1000 (default 100).
+    pub limit: Option<usize>,
+    /// Items to skip (default 0).
+    pub offset: Option<usize>,
+}
+
+pub const MAX_PAGE: usize = 1000;
+
+pub fn page_limit(limit: Option<usize>) -> Result<usize, ApiError> {
+    match limit.unwrap_or(100) {
+        n @ 1..=MAX_PAGE => Ok(n),
+        n => Err(ApiError::invalid_query("limit", format!("query parameter limit must be 1 to {MAX_PAGE}, got {n}"))),
+    }
+}
+
+fn summary(e: &TireEntry) -> TireSummary {
+    let base = format!("/v1/tires/{}", e.id);
+    TireSummary {
+        id: e.id.to_string(),
+        name: e.spec.name.clone(),
+        units: e.spec.units,
+        grid: GridSpec { n_phi: e.grid.n_phi, n_xi: e.grid.n_xi },
+        created_at: rfc3339(e.created_ms),
+        links: TireLinks { inflation: format!("{base}/inflation"), plots: format!("{base}/plots"), this: base },
+    }
+}
+
+fn location(id: &str) -> HeaderMap {
+    let mut h = HeaderMap::new();
+    h.insert(header::LOCATION, HeaderValue::from_str(&format!("/v1/tires/{id}")).expect("hex ids are valid header values"));
+    h
+}
+
+/// Store a tire spec.
+#[utoipa::path(post, path = "/v1/tires", tag = "tires", request_body = TireSpec,
+    responses(
+        (status = 201, description = "Stored; `Location` names the tire", body = TireSummary),
+        (status = 200, description = "The same spec was stored already; the existing tire", body = TireSummary),
+        (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not a JSON content type", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid spec; `field` is the JSON path of the offending value", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn create(State(state): State<AppState>, Body(spec): Body<TireSpec>) -> Result<(StatusCode, HeaderMap, Json<TireSummary>), ApiError> {
+    let id = spec.id();
+    if let Some(existing) = state.tires.get(&id) {
+        return Ok((StatusCode::OK, location(&id), Json(summary(&existing))));
+    }
+    let created_ms = now_ms();
+    let e = state.compute.run(move || entry(spec, created_ms)).await??;
+    let rec = TireRecord { id: e.id.to_string(), spec_json: serde_json::to_string(&e.spec).map_err(ApiError::internal)?, created_ms };
+    let stored_now = state.tires.store.put_tire(rec).await.map_err(ApiError::internal)?;
+    let mut map = state.tires.map.write().unwrap_or_else(|e| e.into_inner());
+    // A concurrent create of the same spec may have won; answer with the tire as kept.
+    let kept = Arc::clone(map.entry(Arc::clone(&e.id)).or_insert_with(|| Arc::new(e)));
+    drop(map);
+    let status = if stored_now { StatusCode::CREATED } else { StatusCode::OK };
+    if stored_now {
+        tracing::info!(tire = %kept.id, "tire stored");
+    }
+    Ok((status, location(&kept.id), Json(summary(&kept))))
+}
+
+/// List tires, oldest first.
+#[utoipa::path(get, path = "/v1/tires", tag = "tires", params(Page),
+    responses(
+        (status = 200, body = TireList),
+        (status = 422, description = "Bad paging parameter", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn list(State(state): State<AppState>, Query(page): Query<Page>) -> Result<Json<TireList>, ApiError> {
+    let limit = page_limit(page.limit)?;
+    let all = state.tires.all();
+    let tires = all.iter().skip(page.offset.unwrap_or(0)).take(limit).map(|e| summary(e)).collect();
+    Ok(Json(TireList { tires, total: all.len() }))
+}
+
+/// One tire, with its spec.
+#[utoipa::path(get, path = "/v1/tires/{id}", tag = "tires", params(("id" = String, Path, description = "Tire id")),
+    responses(
+        (status = 200, body = TireDetail),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Json<TireDetail>, ApiError> {
+    let e = state.tires.require(&id)?;
+    Ok(Json(TireDetail { tire: summary(&e), spec: e.spec.clone() }))
+}
+
+/// Delete a tire and drop its cached factorizations and reports. Jobs keep their own copy of the spec.
+#[utoipa::path(delete, path = "/v1/tires/{id}", tag = "tires", params(("id" = String, Path, description = "Tire id")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn delete(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<StatusCode, ApiError> {
+    state.tires.require(&id)?;
+    state.tires.store.delete_tire(id.clone()).await.map_err(ApiError::internal)?;
+    let removed = state.tires.map.write().unwrap_or_else(|e| e.into_inner()).remove(id.as_str());
+    if removed.is_none() {
+        return Err(ApiError::not_found(format!("no tire with id {id}")));
+    }
+    state.systems.remove_tire(&id);
+    state.reports.remove_tire(&id);
+    tracing::info!(tire = %id, "tire deleted");
+    Ok(StatusCode::NO_CONTENT)
+}
