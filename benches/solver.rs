@@ -18,7 +18,11 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use std::time::Duration;
 
 fn brewer() -> Tire {
-    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/brewer-32x8.8.json")).unwrap();
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/cases/brewer-32x8.8.json"
+    ))
+    .unwrap();
     TireSpec::from_json(&bytes).unwrap().validate().unwrap()
 }
 
@@ -30,21 +34,31 @@ fn assembly(c: &mut Criterion) {
     g.measurement_time(Duration::from_secs(4));
     for (n_phi, n_xi) in GRIDS {
         let grid = Grid::new(n_phi, n_xi, "g").unwrap();
-        g.bench_with_input(BenchmarkId::from_parameter(format!("{n_phi}x{n_xi}")), &grid, |b, &grid| {
-            b.iter(|| {
-                let mesh = Mesh::new(&tire, grid);
-                let op = Operator::new(&mesh);
-                let k: Vec<_> = (0..grid.harmonics()).map(|n| op.harmonic(&mesh, n)).collect();
-                black_box(k.len())
-            })
-        });
+        g.bench_with_input(
+            BenchmarkId::from_parameter(format!("{n_phi}x{n_xi}")),
+            &grid,
+            |b, &grid| {
+                b.iter(|| {
+                    let mesh = Mesh::new(&tire, grid);
+                    let op = Operator::new(&mesh);
+                    let k: Vec<_> = (0..grid.harmonics())
+                        .map(|n| op.harmonic(&mesh, n))
+                        .collect();
+                    black_box(k.len())
+                })
+            },
+        );
     }
 }
 
 fn fourier(c: &mut Criterion) {
     let mut tire = brewer();
     // A load in every harmonic, so the solve does all of them.
-    tire.loads.points.push(PointLoad { s: 8.0, xi: 0.0, force: [0.0, 0.0, -100.0] });
+    tire.loads.points.push(PointLoad {
+        s: 8.0,
+        xi: 0.0,
+        force: [0.0, 0.0, -100.0],
+    });
     let mut g = c.benchmark_group("fourier");
     g.measurement_time(Duration::from_secs(4));
     for (n_phi, n_xi) in GRIDS {
@@ -52,16 +66,29 @@ fn fourier(c: &mut Criterion) {
         let label = format!("{n_phi}x{n_xi}");
         let mesh = Mesh::new(&tire, grid);
         let op = Operator::new(&mesh);
-        let harmonics: Vec<_> = (0..grid.harmonics()).map(|n| op.harmonic(&mesh, n)).collect();
+        let harmonics: Vec<_> = (0..grid.harmonics())
+            .map(|n| op.harmonic(&mesh, n))
+            .collect();
         let fixed = fixed_dofs(&tire.supports, n_phi);
-        let modes: Vec<_> = (0..2).flat_map(|n| rigid::free_modes(&mesh, n, &fixed)).collect();
-        g.bench_function(BenchmarkId::new("factor", &label), |b| b.iter(|| black_box(FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap())));
-        let factor = FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap();
+        let modes: Vec<_> = (0..2)
+            .flat_map(|n| rigid::free_modes(&mesh, n, &fixed))
+            .collect();
+        g.bench_function(BenchmarkId::new("factor", &label), |b| {
+            b.iter(|| {
+                black_box(
+                    FourierFactor::new(&harmonics, &fixed, &modes, true, &mut Silent).unwrap(),
+                )
+            })
+        });
+        let factor = FourierFactor::new(&harmonics, &fixed, &modes, true, &mut Silent).unwrap();
         let f = load_vector(&mesh, &op.forms, &tire.loads);
-        g.bench_function(BenchmarkId::new("solve", &label), |b| b.iter(|| black_box(factor.solve(&f, &fixed))));
+        g.bench_function(BenchmarkId::new("solve", &label), |b| {
+            b.iter(|| black_box(factor.solve(&f, &fixed)))
+        });
         g.bench_function(BenchmarkId::new("factor+solve", &label), |b| {
             b.iter(|| {
-                let fac = FourierFactor::new(&harmonics, &fixed, &modes, &mut Silent).unwrap();
+                let fac =
+                    FourierFactor::new(&harmonics, &fixed, &modes, true, &mut Silent).unwrap();
                 black_box(fac.solve(&f, &fixed))
             })
         });
@@ -80,20 +107,39 @@ fn direct(c: &mut Criterion) {
         let mesh = Mesh::new(&tire, grid);
         let op = Operator::new(&mesh);
         let fixed = fixed_dofs(&tire.supports, n_phi);
-        g.bench_function(BenchmarkId::new("factor", &label), |b| b.iter(|| black_box(DirectFactor::new(&mesh, &op, &fixed, &[], &mut Silent).unwrap())));
+        g.bench_function(BenchmarkId::new("factor", &label), |b| {
+            b.iter(|| black_box(DirectFactor::new(&mesh, &op, &fixed, &[], &mut Silent).unwrap()))
+        });
         let factor = DirectFactor::new(&mesh, &op, &fixed, &[], &mut Silent).unwrap();
         let f = load_vector(&mesh, &op.forms, &tire.loads);
-        g.bench_function(BenchmarkId::new("solve", &label), |b| b.iter(|| black_box(factor.solve(&f, &mesh))));
+        g.bench_function(BenchmarkId::new("solve", &label), |b| {
+            b.iter(|| black_box(factor.solve(&f, &mesh)))
+        });
     }
 }
 
 fn inflation_request(c: &mut Criterion) {
     let tire = brewer();
-    let system = System::build(&tire, Grid::new(61, 180, "g").unwrap(), Route::Fourier, &mut Silent).unwrap();
+    let system = System::build(
+        &tire,
+        Grid::new(61, 180, "g").unwrap(),
+        Route::Fourier,
+        &mut Silent,
+    )
+    .unwrap();
     c.bench_function("inflation summary from a cached system, 61x180", |b| {
         b.iter(|| {
             let sol = Solution::solve(&system, &tire.loads).unwrap();
-            black_box(serde_json::to_vec(&SolveReport::new(&system, tire.units, 95.0, &sol, Detail::Summary)).unwrap())
+            black_box(
+                serde_json::to_vec(&SolveReport::new(
+                    &system,
+                    tire.units,
+                    95.0,
+                    &sol,
+                    Detail::Summary,
+                ))
+                .unwrap(),
+            )
         })
     });
 }

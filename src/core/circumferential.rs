@@ -102,7 +102,14 @@ impl Circumferential {
                 };
             }
         }
-        Self { n_xi, dxi, ops, products, cos_table, sin_table }
+        Self {
+            n_xi,
+            dxi,
+            ops,
+            products,
+            cos_table,
+            sin_table,
+        }
     }
 
     /// `e^{i 2 pi m / n_xi}` for any integer `m`.
@@ -155,7 +162,10 @@ mod tests {
         assert!((d1 - Complex64::new(0.0, 1.0)).norm() < 1e-14);
         assert!((d2 + 1.0).norm() < 1e-13);
         let s = c.product_symbols(1);
-        assert!((s[1][1] - 1.0).norm() < 1e-13, "compact product equals |d1|^2 at n = 1");
+        assert!(
+            (s[1][1] - 1.0).norm() < 1e-13,
+            "compact product equals |d1|^2 at n = 1"
+        );
         assert!((s[1][2] - d1.conj() * d2).norm() < 1e-13);
         for n in [2usize, 5, 10] {
             let [_, d1, d2] = c.op_symbols(n);

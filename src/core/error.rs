@@ -58,7 +58,15 @@ pub struct FreeMotion {
 }
 
 fn list_motions(m: &[FreeMotion]) -> String {
-    m.iter().map(|x| format!("{} and the load has a net {} of {:.6e} along it", x.motion, x.what, x.amount)).collect::<Vec<_>>().join("; it is also free to ")
+    m.iter()
+        .map(|x| {
+            format!(
+                "{} and the load has a net {} of {:.6e} along it",
+                x.motion, x.what, x.amount
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; it is also free to ")
 }
 
 impl CoreError {

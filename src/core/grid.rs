@@ -7,7 +7,10 @@
 use crate::core::error::{CoreError, Result};
 
 /// The paper's grid (Results section): 61 meridian nodes, 2-degree steps.
-pub const PAPER_GRID: Grid = Grid { n_phi: 61, n_xi: 180 };
+pub const PAPER_GRID: Grid = Grid {
+    n_phi: 61,
+    n_xi: 180,
+};
 
 /// Which way the discrete equations are solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -42,10 +45,16 @@ pub const MIN_N_XI: usize = 3;
 impl Grid {
     pub fn new(n_phi: usize, n_xi: usize, field: &str) -> Result<Self> {
         if n_phi < MIN_N_PHI {
-            return Err(CoreError::spec(format!("{field}.n_phi"), format!("needs at least {MIN_N_PHI} meridian nodes, got {n_phi}")));
+            return Err(CoreError::spec(
+                format!("{field}.n_phi"),
+                format!("needs at least {MIN_N_PHI} meridian nodes, got {n_phi}"),
+            ));
         }
         if n_xi < MIN_N_XI {
-            return Err(CoreError::spec(format!("{field}.n_xi"), format!("needs at least {MIN_N_XI} circumferential nodes, got {n_xi}")));
+            return Err(CoreError::spec(
+                format!("{field}.n_xi"),
+                format!("needs at least {MIN_N_XI} circumferential nodes, got {n_xi}"),
+            ));
         }
         Ok(Self { n_phi, n_xi })
     }
@@ -65,7 +74,13 @@ impl Grid {
         let n = self.dofs_per_station() as u64;
         match route {
             // Banded LU per harmonic: (3 kb + 1) x n complex entries, plus the matrices.
-            Route::Fourier => self.harmonics() as u64 * n * (3 * crate::core::shell::HALF_BANDWIDTH as u64 + 1) * 16 * 2,
+            Route::Fourier => {
+                self.harmonics() as u64
+                    * n
+                    * (3 * crate::core::shell::HALF_BANDWIDTH as u64 + 1)
+                    * 16
+                    * 2
+            }
             // Sparse LU with nested fill around the ring: about n^2 per station pair
             // ring-wise (measured on the 61 x 180 grid with a safety factor).
             Route::Direct => {

@@ -111,7 +111,11 @@ pub struct PlyStress {
 impl Ply {
     /// Stress at height `z` for mid-surface strains `eps` and curvature changes `kappa`.
     pub fn stress(&self, eps: &[f64; 3], kappa: &[f64; 3], z: f64) -> PlyStress {
-        let e = [eps[0] + z * kappa[0], eps[1] + z * kappa[1], eps[2] + z * kappa[2]];
+        let e = [
+            eps[0] + z * kappa[0],
+            eps[1] + z * kappa[1],
+            eps[2] + z * kappa[2],
+        ];
         let q = &self.qbar;
         let sx = q[0][0] * e[0] + q[0][1] * e[1] + q[0][2] * e[2];
         let sy = q[1][0] * e[0] + q[1][1] * e[1] + q[1][2] * e[2];
@@ -150,9 +154,15 @@ pub enum PlyMaterial {
 
 fn positive(x: f64, field: &str, what: &str) -> Result<f64> {
     if !x.is_finite() {
-        Err(CoreError::spec(field, format!("{what} must be a finite number")))
+        Err(CoreError::spec(
+            field,
+            format!("{what} must be a finite number"),
+        ))
     } else if x <= 0.0 {
-        Err(CoreError::spec(field, format!("{what} must be positive, got {x}")))
+        Err(CoreError::spec(
+            field,
+            format!("{what} must be positive, got {x}"),
+        ))
     } else {
         Ok(x)
     }
@@ -160,7 +170,10 @@ fn positive(x: f64, field: &str, what: &str) -> Result<f64> {
 
 fn poisson(x: f64, field: &str) -> Result<f64> {
     if !x.is_finite() || x <= -1.0 || x > 0.5 {
-        Err(CoreError::spec(field, format!("Poisson's ratio must lie in (-1, 0.5], got {x}")))
+        Err(CoreError::spec(
+            field,
+            format!("Poisson's ratio must lie in (-1, 0.5], got {x}"),
+        ))
     } else {
         Ok(x)
     }
@@ -173,7 +186,10 @@ impl Laminate {
         for (i, row) in abd.iter().enumerate() {
             for (j, &x) in row.iter().enumerate() {
                 if !x.is_finite() {
-                    return Err(CoreError::spec(format!("{field}[{i}][{j}]"), "must be a finite number"));
+                    return Err(CoreError::spec(
+                        format!("{field}[{i}][{j}]"),
+                        "must be a finite number",
+                    ));
                 }
                 scale = scale.max(x.abs());
             }
@@ -183,7 +199,10 @@ impl Laminate {
                 if (abd[i][j] - abd[j][i]).abs() > 1e-9 * scale {
                     return Err(CoreError::spec(
                         format!("{field}[{i}][{j}]"),
-                        format!("ABD must be symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}", abd[i][j], abd[j][i]),
+                        format!(
+                            "ABD must be symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}",
+                            abd[i][j], abd[j][i]
+                        ),
                     ));
                 }
             }
@@ -197,18 +216,36 @@ impl Laminate {
                 format!("ABD must be positive definite (a laminate with positive strain energy); its smallest eigenvalue is {min:.6e}"),
             ));
         }
-        Ok(Self { abd, plies: Vec::new(), min_eigenvalue: min })
+        Ok(Self {
+            abd,
+            plies: Vec::new(),
+            min_eigenvalue: min,
+        })
     }
 
     /// A homogeneous isotropic wall.
-    pub fn isotropic(youngs_modulus: f64, poisson_ratio: f64, thickness: f64, field: &str) -> Result<Self> {
-        let e = positive(youngs_modulus, &format!("{field}.youngs_modulus"), "Young's modulus")?;
+    pub fn isotropic(
+        youngs_modulus: f64,
+        poisson_ratio: f64,
+        thickness: f64,
+        field: &str,
+    ) -> Result<Self> {
+        let e = positive(
+            youngs_modulus,
+            &format!("{field}.youngs_modulus"),
+            "Young's modulus",
+        )?;
         let nu = poisson(poisson_ratio, &format!("{field}.poisson_ratio"))?;
         if nu >= 0.5 {
             return Err(CoreError::spec(format!("{field}.poisson_ratio"), "an incompressible (nu = 0.5) plane-stress wall has no finite reduced stiffness; use nu < 0.5"));
         }
         let t = positive(thickness, &format!("{field}.thickness"), "thickness")?;
-        let lamina = Lamina { e1: e, e2: e, g12: e / (2.0 * (1.0 + nu)), nu12: nu };
+        let lamina = Lamina {
+            e1: e,
+            e2: e,
+            g12: e / (2.0 * (1.0 + nu)),
+            nu12: nu,
+        };
         Self::from_plies_resolved(&[(0.0, t, lamina)], field)
     }
 
@@ -221,7 +258,10 @@ impl Laminate {
         for (k, p) in plies.iter().enumerate() {
             let path = format!("{field}[{k}]");
             if !p.angle_deg.is_finite() {
-                return Err(CoreError::spec(format!("{path}.angle_from_meridian_deg"), "must be a finite number"));
+                return Err(CoreError::spec(
+                    format!("{path}.angle_from_meridian_deg"),
+                    "must be a finite number",
+                ));
             }
             let t = positive(p.thickness, &format!("{path}.thickness"), "thickness")?;
             let lamina = match &p.material {
@@ -235,13 +275,27 @@ impl Laminate {
                     *l
                 }
                 PlyMaterial::CordRubber(c) => {
-                    positive(c.cord_modulus, &format!("{path}.cord_rubber.cord_modulus"), "cord modulus")?;
-                    positive(c.rubber_modulus, &format!("{path}.cord_rubber.rubber_modulus"), "rubber modulus")?;
+                    positive(
+                        c.cord_modulus,
+                        &format!("{path}.cord_rubber.cord_modulus"),
+                        "cord modulus",
+                    )?;
+                    positive(
+                        c.rubber_modulus,
+                        &format!("{path}.cord_rubber.rubber_modulus"),
+                        "rubber modulus",
+                    )?;
                     poisson(c.cord_poisson, &format!("{path}.cord_rubber.cord_poisson"))?;
-                    poisson(c.rubber_poisson, &format!("{path}.cord_rubber.rubber_poisson"))?;
+                    poisson(
+                        c.rubber_poisson,
+                        &format!("{path}.cord_rubber.rubber_poisson"),
+                    )?;
                     let vf = c.cord_volume_fraction;
                     if !(vf.is_finite() && vf > 0.0 && vf < 1.0) {
-                        return Err(CoreError::spec(format!("{path}.cord_rubber.cord_volume_fraction"), format!("must lie strictly between 0 and 1, got {vf}")));
+                        return Err(CoreError::spec(
+                            format!("{path}.cord_rubber.cord_volume_fraction"),
+                            format!("must lie strictly between 0 and 1, got {vf}"),
+                        ));
                     }
                     c.lamina()
                 }
@@ -269,7 +323,13 @@ impl Laminate {
                     abd[i + 3][j + 3] += q * (z1 * z1 * z1 - z0 * z0 * z0) / 3.0;
                 }
             }
-            out.push(Ply { angle, z_bottom: z0, z_top: z1, lamina, qbar });
+            out.push(Ply {
+                angle,
+                z_bottom: z0,
+                z_top: z1,
+                lamina,
+                qbar,
+            });
             z = z1;
         }
         let mut lam = Self::from_abd(abd, field)?;
@@ -316,25 +376,36 @@ impl LaminateMap {
                 ));
             }
             if to <= from {
-                return Err(CoreError::spec(format!("{field}[{k}].to"), format!("must exceed from = {from}, got {to}")));
+                return Err(CoreError::spec(
+                    format!("{field}[{k}].to"),
+                    format!("must exceed from = {from}, got {to}"),
+                ));
             }
             expect = *to;
         }
         if (expect - 1.0).abs() > 1e-9 {
-            return Err(CoreError::spec(format!("{field}[{}].to", regions.len() - 1), format!("the last region must end at 1, got {expect}")));
+            return Err(CoreError::spec(
+                format!("{field}[{}].to", regions.len() - 1),
+                format!("the last region must end at 1, got {expect}"),
+            ));
         }
         Ok(Self { regions })
     }
 
     /// The laminate at normalised arc length `x` in [0, 1].
     pub fn at(&self, x: f64) -> &Laminate {
-        let k = self.regions.partition_point(|(_, to, _)| *to <= x).min(self.regions.len() - 1);
+        let k = self
+            .regions
+            .partition_point(|(_, to, _)| *to <= x)
+            .min(self.regions.len() - 1);
         &self.regions[k].2
     }
 
     /// Index of the region at `x`.
     pub fn region_index(&self, x: f64) -> usize {
-        self.regions.partition_point(|(_, to, _)| *to <= x).min(self.regions.len() - 1)
+        self.regions
+            .partition_point(|(_, to, _)| *to <= x)
+            .min(self.regions.len() - 1)
     }
 
     pub fn regions(&self) -> &[(f64, f64, Laminate)] {
@@ -366,7 +437,10 @@ mod tests {
         assert!(close(abd[3][3], d, 1e-12) && close(abd[4][3], nu * d, 1e-12));
         for i in 0..3 {
             for j in 0..3 {
-                assert!(abd[i][j + 3].abs() < 1e-9 * d, "B must vanish for a symmetric wall");
+                assert!(
+                    abd[i][j + 3].abs() < 1e-9 * d,
+                    "B must vanish for a symmetric wall"
+                );
             }
         }
     }
@@ -377,9 +451,18 @@ mod tests {
     /// = -h^2/4 Qbar16(a) (Jones sec. 4.3.2, antisymmetric angle-ply laminates).
     #[test]
     fn laminate_sums_antisymmetric_angle_ply_hand_values() {
-        let l = Lamina { e1: 100.0, e2: 10.0, g12: 5.0, nu12: 0.3 };
+        let l = Lamina {
+            e1: 100.0,
+            e2: 10.0,
+            g12: 5.0,
+            nu12: 0.3,
+        };
         let h = 0.4;
-        let ply = |a: f64| PlyInput { angle_deg: a, thickness: h / 2.0, material: PlyMaterial::Lamina(l) };
+        let ply = |a: f64| PlyInput {
+            angle_deg: a,
+            thickness: h / 2.0,
+            material: PlyMaterial::Lamina(l),
+        };
         let lam = Laminate::plies(&[ply(30.0), ply(-30.0)], "p").unwrap();
         let abd = lam.abd();
         let qb = rotated_stiffness(&l.reduced_stiffness(), 30f64.to_radians());
@@ -398,7 +481,13 @@ mod tests {
     /// and at 45 degrees Qbar11 = Qbar22 = (Q11 + Q22 + 2 Q12 + 4 Q66)/4.
     #[test]
     fn rotated_stiffness_special_angles() {
-        let q = Lamina { e1: 50.0, e2: 8.0, g12: 3.0, nu12: 0.25 }.reduced_stiffness();
+        let q = Lamina {
+            e1: 50.0,
+            e2: 8.0,
+            g12: 3.0,
+            nu12: 0.25,
+        }
+        .reduced_stiffness();
         let q0 = rotated_stiffness(&q, 0.0);
         let q90 = rotated_stiffness(&q, std::f64::consts::FRAC_PI_2);
         assert!(close(q0[0][0], q[0][0], 1e-14) && q0[0][2].abs() < 1e-12);
@@ -412,10 +501,24 @@ mod tests {
     /// E1 follows the rule of mixtures exactly.
     #[test]
     fn halpin_tsai_limits() {
-        let same = CordRubber { cord_modulus: 7.0, cord_poisson: 0.3, rubber_modulus: 7.0, rubber_poisson: 0.3, cord_volume_fraction: 0.4 };
+        let same = CordRubber {
+            cord_modulus: 7.0,
+            cord_poisson: 0.3,
+            rubber_modulus: 7.0,
+            rubber_poisson: 0.3,
+            cord_volume_fraction: 0.4,
+        };
         let l = same.lamina();
-        assert!(close(l.e1, 7.0, 1e-14) && close(l.e2, 7.0, 1e-14) && close(l.g12, 7.0 / 2.6, 1e-14));
-        let nylon = CordRubber { cord_modulus: 400e3, cord_poisson: 0.35, rubber_modulus: 600.0, rubber_poisson: 0.49, cord_volume_fraction: 0.25 };
+        assert!(
+            close(l.e1, 7.0, 1e-14) && close(l.e2, 7.0, 1e-14) && close(l.g12, 7.0 / 2.6, 1e-14)
+        );
+        let nylon = CordRubber {
+            cord_modulus: 400e3,
+            cord_poisson: 0.35,
+            rubber_modulus: 600.0,
+            rubber_poisson: 0.49,
+            cord_volume_fraction: 0.25,
+        };
         let l = nylon.lamina();
         assert!(close(l.e1, 0.25 * 400e3 + 0.75 * 600.0, 1e-14));
         // Transverse and shear moduli lie between the matrix value and the rule of mixtures.
@@ -436,11 +539,18 @@ mod tests {
             [52.5, 124.9, 0.0, 0.0, 0.0, 21.4],
         ];
         let lam = Laminate::from_abd(abd, "abd").unwrap();
-        assert!((lam.min_eigenvalue() - 1.2).abs() < 0.1, "{}", lam.min_eigenvalue());
+        assert!(
+            (lam.min_eigenvalue() - 1.2).abs() < 0.1,
+            "{}",
+            lam.min_eigenvalue()
+        );
         let mut bad = abd;
         bad[3][4] = 30.0;
         bad[4][3] = 30.0;
         let err = Laminate::from_abd(bad, "laminate[0].abd").unwrap_err();
-        assert!(err.to_string().contains("laminate[0].abd") && err.to_string().contains("positive definite"));
+        assert!(
+            err.to_string().contains("laminate[0].abd")
+                && err.to_string().contains("positive definite")
+        );
     }
 }

@@ -21,7 +21,10 @@ pub fn load_vector(mesh: &Mesh, forms: &StrainForms, loads: &Loads) -> Spectrum 
 
     // Axisymmetric part: the same vector at every station.
     let mut f0 = vec![0.0; n_dof];
-    let spin = loads.spin.map(|s| s.areal_mass * s.omega * s.omega).unwrap_or(0.0);
+    let spin = loads
+        .spin
+        .map(|s| s.areal_mass * s.omega * s.omega)
+        .unwrap_or(0.0);
     if loads.pressure != 0.0 || spin != 0.0 {
         for (m, half) in mesh.halves.iter().enumerate() {
             let forms = &forms.halves[m];
@@ -62,7 +65,8 @@ pub fn load_vector(mesh: &Mesh, forms: &StrainForms, loads: &Loads) -> Spectrum 
             let j0 = (y.floor() as usize) % n_xi;
             let b = y - y.floor();
             // Local frame at the load point, from the tangent angle interpolated between nodes.
-            let theta = mesh.nodes[i0].theta + a * (mesh.nodes[i0 + 1].theta - mesh.nodes[i0].theta);
+            let theta =
+                mesh.nodes[i0].theta + a * (mesh.nodes[i0 + 1].theta - mesh.nodes[i0].theta);
             let (t, nn) = ([theta.cos(), theta.sin()], [theta.sin(), -theta.cos()]);
             // Cylindrical components at the load point.
             let f_r = p.force[0] * t[0] + p.force[2] * nn[0];
@@ -90,8 +94,18 @@ pub fn load_vector(mesh: &Mesh, forms: &StrainForms, loads: &Loads) -> Spectrum 
         }
         for patch in &loads.patches {
             for (i, node) in mesh.nodes.iter().enumerate() {
-                let lo = node.s - if i > 0 { mesh.halves[i - 1].ell / 2.0 } else { 0.0 };
-                let hi = node.s + if i + 1 < n_phi { mesh.halves[i].ell / 2.0 } else { 0.0 };
+                let lo = node.s
+                    - if i > 0 {
+                        mesh.halves[i - 1].ell / 2.0
+                    } else {
+                        0.0
+                    };
+                let hi = node.s
+                    + if i + 1 < n_phi {
+                        mesh.halves[i].ell / 2.0
+                    } else {
+                        0.0
+                    };
                 let ls = (hi.min(patch.s[1]) - lo.max(patch.s[0])).max(0.0);
                 if ls == 0.0 {
                     continue;

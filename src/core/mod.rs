@@ -18,6 +18,7 @@
 
 pub mod analytical;
 pub mod circumferential;
+pub mod contact;
 pub mod error;
 pub mod geometry;
 pub mod grid;

@@ -29,13 +29,34 @@ use num_complex::Complex64;
 
 /// Quantities kept at every node, in this order.
 pub const QUANTITIES: [&str; 20] = [
-    "u", "v", "w", "eps_phi", "eps_xi", "gamma_phixi", "k_phi", "k_xi", "k_phixi", "n_phi", "n_xi", "n_phixi", "m_phi", "m_xi", "m_phixi", "q_phi", "q_xi",
-    "u_r", "u_z", "rotation",
+    "u",
+    "v",
+    "w",
+    "eps_phi",
+    "eps_xi",
+    "gamma_phixi",
+    "k_phi",
+    "k_xi",
+    "k_phixi",
+    "n_phi",
+    "n_xi",
+    "n_phixi",
+    "m_phi",
+    "m_xi",
+    "m_phixi",
+    "q_phi",
+    "q_xi",
+    "u_r",
+    "u_z",
+    "rotation",
 ];
 
 /// Index of a quantity in [`QUANTITIES`].
 pub fn quantity(name: &str) -> usize {
-    QUANTITIES.iter().position(|q| *q == name).unwrap_or_else(|| panic!("unknown quantity {name}"))
+    QUANTITIES
+        .iter()
+        .position(|q| *q == name)
+        .unwrap_or_else(|| panic!("unknown quantity {name}"))
 }
 
 /// Force and moment about the origin in Cartesian axes: x, y across the axis (x at
@@ -48,7 +69,10 @@ pub struct Wrench {
 
 impl Wrench {
     fn add(&self, o: &Wrench) -> Wrench {
-        Wrench { force: [0, 1, 2].map(|k| self.force[k] + o.force[k]), moment: [0, 1, 2].map(|k| self.moment[k] + o.moment[k]) }
+        Wrench {
+            force: [0, 1, 2].map(|k| self.force[k] + o.force[k]),
+            moment: [0, 1, 2].map(|k| self.moment[k] + o.moment[k]),
+        }
     }
     fn norms(&self) -> (f64, f64) {
         let n = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -86,14 +110,22 @@ pub struct Solution {
 }
 
 fn eval(form: &Form, q: &[Complex64], d: &[Complex64; 3]) -> Complex64 {
-    form.0.iter().map(|&(p, o, c)| q[p] * d[o as usize] * c).sum()
+    form.0
+        .iter()
+        .map(|&(p, o, c)| q[p] * d[o as usize] * c)
+        .sum()
 }
 
 /// Cartesian wrench of a per-station force vector given as harmonics, restricted to `mask`.
 fn wrench(mesh: &Mesh, f: &Spectrum, mask: &dyn Fn(usize) -> bool) -> Wrench {
     let n = f.n_xi as f64;
     let dotm = |rho: &[Complex64], x: &[Complex64], conj: bool| -> Complex64 {
-        rho.iter().zip(x).enumerate().filter(|(p, _)| mask(*p)).map(|(_, (r, v))| r * if conj { v.conj() } else { *v }).sum()
+        rho.iter()
+            .zip(x)
+            .enumerate()
+            .filter(|(p, _)| mask(*p))
+            .map(|(_, (r, v))| r * if conj { v.conj() } else { *v })
+            .sum()
     };
     let mut w = Wrench::default();
     if let Some(f0) = f.harmonics.get(&0) {
@@ -122,7 +154,12 @@ fn gross_force(f: &Spectrum, fixed: &[bool], supported_only: bool) -> f64 {
     f.harmonics
         .iter()
         .map(|(&n, h)| {
-            let sum: f64 = h.iter().enumerate().filter(|(p, _)| !rotation(*p) && (!supported_only || fixed[*p])).map(|(_, x)| x.norm()).sum();
+            let sum: f64 = h
+                .iter()
+                .enumerate()
+                .filter(|(p, _)| !rotation(*p) && (!supported_only || fixed[*p]))
+                .map(|(_, x)| x.norm())
+                .sum();
             f.weight(n) * f.n_xi as f64 * sum
         })
         .sum()
@@ -136,8 +173,16 @@ impl Solution {
         Ok(Self::from_displacements(system, f, q))
     }
 
-    /// Post-processes displacements `q` under loads `f`.
+    /// Post-processes displacements `q` under loads `f`: checks and every node field.
     pub fn from_displacements(system: &System, f: Spectrum, q: Spectrum) -> Self {
+        let mut sol = Self::checked(system, f, q);
+        sol.fields = node_fields(system, &sol.displacements);
+        sol
+    }
+
+    /// Reactions, residual and equilibrium of displacements `q` under loads `f`,
+    /// without the node fields (computed later by [`Solution::with_fields`]).
+    pub fn checked(system: &System, f: Spectrum, q: Spectrum) -> Self {
         let mesh = &system.mesh;
         let nd = mesh.n_dof();
         let mut fixed_mask = vec![false; nd];
@@ -147,7 +192,12 @@ impl Solution {
         let mut reactions = Spectrum::zero(f.n_xi, nd);
         let (mut res2, mut f2) = (0.0f64, 0.0f64);
         let zero = vec![Complex64::default(); nd];
-        let harmonics: std::collections::BTreeSet<usize> = f.harmonics.keys().chain(q.harmonics.keys()).copied().collect();
+        let harmonics: std::collections::BTreeSet<usize> = f
+            .harmonics
+            .keys()
+            .chain(q.harmonics.keys())
+            .copied()
+            .collect();
         for &n in &harmonics {
             let qn = q.harmonics.get(&n).unwrap_or(&zero);
             let fn_ = f.harmonics.get(&n).unwrap_or(&zero);
@@ -167,20 +217,52 @@ impl Solution {
                 reactions.harmonics.insert(n, rn);
             }
         }
-        let residual = if f2 > 0.0 { (res2 / f2).sqrt() } else { res2.sqrt() };
+        let residual = if f2 > 0.0 {
+            (res2 / f2).sqrt()
+        } else {
+            res2.sqrt()
+        };
         let n_phi = mesh.grid.n_phi;
         let start_mask = |p: usize| p == ROT_START || (dof(0, 0)..=dof(0, 2)).contains(&p);
-        let end_mask = |p: usize| p == rot_end(n_phi) || (dof(n_phi - 1, 0)..=dof(n_phi - 1, 2)).contains(&p);
+        let end_mask =
+            |p: usize| p == rot_end(n_phi) || (dof(n_phi - 1, 0)..=dof(n_phi - 1, 2)).contains(&p);
         let applied = wrench(mesh, &f, &|_| true);
         let start_bead = wrench(mesh, &reactions, &start_mask);
         let end_bead = wrench(mesh, &reactions, &end_mask);
         let total = applied.add(&start_bead).add(&end_bead);
         let (tf, tm) = total.norms();
-        let arm = mesh.nodes.iter().map(|n| n.r.hypot(n.z)).fold(0.0, f64::max);
-        let gross = gross_force(&f, &fixed_mask, false) + gross_force(&reactions, &fixed_mask, true);
-        let error = if gross > 0.0 { tf.max(tm / arm) / gross } else { 0.0 };
-        let fields = node_fields(system, &q);
-        Self { loads: f, displacements: q, reactions, residual, equilibrium: Equilibrium { applied, start_bead, end_bead, error }, fields }
+        let arm = mesh
+            .nodes
+            .iter()
+            .map(|n| n.r.hypot(n.z))
+            .fold(0.0, f64::max);
+        let gross =
+            gross_force(&f, &fixed_mask, false) + gross_force(&reactions, &fixed_mask, true);
+        let error = if gross > 0.0 {
+            tf.max(tm / arm) / gross
+        } else {
+            0.0
+        };
+        let fields = Spectrum::zero(q.n_xi, QUANTITIES.len() * n_phi);
+        Self {
+            loads: f,
+            displacements: q,
+            reactions,
+            residual,
+            equilibrium: Equilibrium {
+                applied,
+                start_bead,
+                end_bead,
+                error,
+            },
+            fields,
+        }
+    }
+
+    /// Adds the node fields to a solution made by [`Solution::checked`].
+    pub fn with_fields(mut self, system: &System) -> Self {
+        self.fields = node_fields(system, &self.displacements);
+        self
     }
 
     pub fn n_phi(&self) -> usize {
@@ -190,7 +272,9 @@ impl Solution {
     /// Quantity `name` along the meridian at angle `xi`.
     pub fn profile(&self, name: &str, xi: f64) -> Vec<f64> {
         let (k, n) = (quantity(name), self.n_phi());
-        (0..n).map(|i| self.fields.value_at(k * n + i, xi)).collect()
+        (0..n)
+            .map(|i| self.fields.value_at(k * n + i, xi))
+            .collect()
     }
 
     /// Every quantity on the whole grid: `grid[j][k * n_phi + i]`.
@@ -204,7 +288,10 @@ impl Solution {
         let n_phi = mesh.grid.n_phi;
         let dxi = mesh.circ.dxi;
         let mut out = [[0.0; 4]; 2];
-        for (b, (node, rot)) in [(0, ROT_START), (n_phi - 1, rot_end(n_phi))].into_iter().enumerate() {
+        for (b, (node, rot)) in [(0, ROT_START), (n_phi - 1, rot_end(n_phi))]
+            .into_iter()
+            .enumerate()
+        {
             let per_length = 1.0 / (mesh.nodes[node].r * dxi);
             for c in 0..3 {
                 out[b][c] = self.reactions.value_at(dof(node, c), xi) * per_length;
@@ -223,7 +310,9 @@ impl Solution {
         mesh.laminates[mesh.nodes[i].laminate]
             .plies_list()
             .iter()
-            .map(|p| [p.z_bottom, 0.5 * (p.z_bottom + p.z_top), p.z_top].map(|z| p.stress(&eps, &kap, z)))
+            .map(|p| {
+                [p.z_bottom, 0.5 * (p.z_bottom + p.z_top), p.z_top].map(|z| p.stress(&eps, &kap, z))
+            })
             .collect()
     }
 }
@@ -239,7 +328,11 @@ fn node_fields(system: &System, q: &Spectrum) -> Spectrum {
         let d = mesh.circ.op_symbols(n);
         let mut v = vec![Complex64::default(); nq * n_phi];
         let mut put = |k: usize, i: usize, x: Complex64| v[k * n_phi + i] = x;
-        let half_eps: Vec<[Complex64; 3]> = forms.halves.iter().map(|h| [0, 1, 2].map(|c| eval(&h.membrane[c], qn, &d))).collect();
+        let half_eps: Vec<[Complex64; 3]> = forms
+            .halves
+            .iter()
+            .map(|h| [0, 1, 2].map(|c| eval(&h.membrane[c], qn, &d)))
+            .collect();
         let half_rot: Vec<Complex64> = forms.halves.iter().map(|h| eval(&h.phi1, qn, &d)).collect();
         let nh = half_eps.len();
         let mut res = vec![[Complex64::default(); 6]; n_phi];
@@ -248,7 +341,8 @@ fn node_fields(system: &System, q: &Spectrum) -> Spectrum {
             let eps: [Complex64; 3] = if i == 0 {
                 [0, 1, 2].map(|c| half_eps[0][c] * 1.5 - half_eps[1.min(nh - 1)][c] * 0.5)
             } else if i == n_phi - 1 {
-                [0, 1, 2].map(|c| half_eps[nh - 1][c] * 1.5 - half_eps[nh.saturating_sub(2)][c] * 0.5)
+                [0, 1, 2]
+                    .map(|c| half_eps[nh - 1][c] * 1.5 - half_eps[nh.saturating_sub(2)][c] * 0.5)
             } else {
                 [0, 1, 2].map(|c| (half_eps[i - 1][c] + half_eps[i][c]) * 0.5)
             };

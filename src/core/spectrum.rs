@@ -20,7 +20,11 @@ pub struct Spectrum {
 
 impl Spectrum {
     pub fn zero(n_xi: usize, n_dof: usize) -> Self {
-        Self { n_xi, n_dof, harmonics: BTreeMap::new() }
+        Self {
+            n_xi,
+            n_dof,
+            harmonics: BTreeMap::new(),
+        }
     }
 
     /// Weight of harmonic `n` in the real synthesis.
@@ -38,7 +42,10 @@ impl Spectrum {
 
     /// Adds a field that is the same at every station (harmonic 0).
     pub fn add_axisymmetric(&mut self, f: &[f64]) {
-        let h = self.harmonics.entry(0).or_insert_with(|| vec![Complex64::default(); f.len()]);
+        let h = self
+            .harmonics
+            .entry(0)
+            .or_insert_with(|| vec![Complex64::default(); f.len()]);
         for (a, b) in h.iter_mut().zip(f) {
             *a += b;
         }
@@ -61,7 +68,9 @@ impl Spectrum {
             for n in 0..self.n_harmonics() {
                 let v = buf[n] * scale;
                 if v != Complex64::default() {
-                    self.harmonics.entry(n).or_insert_with(|| vec![Complex64::default(); n_dof])[p] += v;
+                    self.harmonics
+                        .entry(n)
+                        .or_insert_with(|| vec![Complex64::default(); n_dof])[p] += v;
                 }
             }
         }
@@ -120,7 +129,9 @@ mod tests {
     fn round_trip_reproduces_the_grid() {
         for n_xi in [7usize, 12] {
             let n_dof = 3;
-            let grid: Vec<f64> = (0..n_xi * n_dof).map(|k| ((k * 37 % 11) as f64) - 4.5).collect();
+            let grid: Vec<f64> = (0..n_xi * n_dof)
+                .map(|k| ((k * 37 % 11) as f64) - 4.5)
+                .collect();
             let mut s = Spectrum::zero(n_xi, n_dof);
             s.add_grid(&grid);
             let back = s.to_grid();

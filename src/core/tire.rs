@@ -85,9 +85,24 @@ pub struct EndSupport {
 }
 
 impl EndSupport {
-    pub const CLAMPED: Self = Self { u: true, v: true, w: true, rotation: true };
-    pub const HINGED: Self = Self { u: true, v: true, w: true, rotation: false };
-    pub const FREE: Self = Self { u: false, v: false, w: false, rotation: false };
+    pub const CLAMPED: Self = Self {
+        u: true,
+        v: true,
+        w: true,
+        rotation: true,
+    };
+    pub const HINGED: Self = Self {
+        u: true,
+        v: true,
+        w: true,
+        rotation: false,
+    };
+    pub const FREE: Self = Self {
+        u: false,
+        v: false,
+        w: false,
+        rotation: false,
+    };
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -148,7 +163,10 @@ pub struct Loads {
 impl Loads {
     /// Only inflation.
     pub fn pressure(p: f64) -> Self {
-        Self { pressure: p, ..Self::default() }
+        Self {
+            pressure: p,
+            ..Self::default()
+        }
     }
 
     /// True when every load is the same at every `xi` (only harmonic 0 is loaded).
@@ -158,12 +176,21 @@ impl Loads {
 
     /// Checks the loads against the meridian length; `field` is the path of `loads`.
     pub fn validate(&self, length: f64, field: &str) -> Result<()> {
-        let finite = |x: f64, f: String| if x.is_finite() { Ok(()) } else { Err(CoreError::spec(f, "must be a finite number")) };
+        let finite = |x: f64, f: String| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(CoreError::spec(f, "must be a finite number"))
+            }
+        };
         finite(self.pressure, format!("{field}.pressure"))?;
         for (k, p) in self.points.iter().enumerate() {
             let f = format!("{field}.point[{k}]");
             if !(p.s.is_finite() && (0.0..=length).contains(&p.s)) {
-                return Err(CoreError::spec(format!("{f}.s"), format!("must lie on the meridian, 0 to {length:.6}, got {}", p.s)));
+                return Err(CoreError::spec(
+                    format!("{f}.s"),
+                    format!("must lie on the meridian, 0 to {length:.6}, got {}", p.s),
+                ));
             }
             finite(p.xi, format!("{f}.xi_deg"))?;
             for (c, x) in p.force.iter().enumerate() {
@@ -172,12 +199,26 @@ impl Loads {
         }
         for (k, p) in self.patches.iter().enumerate() {
             let f = format!("{field}.patch[{k}]");
-            if !(p.s[0].is_finite() && p.s[1].is_finite() && 0.0 <= p.s[0] && p.s[0] < p.s[1] && p.s[1] <= length) {
-                return Err(CoreError::spec(format!("{f}.s"), format!("must be an interval [a, b] with 0 <= a < b <= {length:.6}, got {:?}", p.s)));
+            if !(p.s[0].is_finite()
+                && p.s[1].is_finite()
+                && 0.0 <= p.s[0]
+                && p.s[0] < p.s[1]
+                && p.s[1] <= length)
+            {
+                return Err(CoreError::spec(
+                    format!("{f}.s"),
+                    format!(
+                        "must be an interval [a, b] with 0 <= a < b <= {length:.6}, got {:?}",
+                        p.s
+                    ),
+                ));
             }
             let span = p.xi[1] - p.xi[0];
             if !(span.is_finite() && span > 0.0 && span <= 2.0 * std::f64::consts::PI + 1e-12) {
-                return Err(CoreError::spec(format!("{f}.xi_deg"), "must be an interval [a, b] with a < b <= a + 360"));
+                return Err(CoreError::spec(
+                    format!("{f}.xi_deg"),
+                    "must be an interval [a, b] with a < b <= a + 360",
+                ));
             }
             for (c, x) in p.traction.iter().enumerate() {
                 finite(*x, format!("{f}.traction[{c}]"))?;
@@ -192,7 +233,10 @@ impl Loads {
         if let Some(s) = &self.spin {
             finite(s.omega, format!("{field}.spin.speed_rad_s"))?;
             if !(s.areal_mass.is_finite() && s.areal_mass >= 0.0) {
-                return Err(CoreError::spec(format!("{field}.spin.areal_density"), "must be a non-negative number"));
+                return Err(CoreError::spec(
+                    format!("{field}.spin.areal_density"),
+                    "must be a non-negative number",
+                ));
             }
         }
         Ok(())

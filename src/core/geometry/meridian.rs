@@ -48,22 +48,43 @@ pub enum Turn {
 /// One segment of a chain as the spec gives it: it starts where the previous ends.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SegmentInput {
-    Line { to: [f64; 2] },
-    Arc { to: [f64; 2], center: [f64; 2], turn: Option<Turn> },
+    Line {
+        to: [f64; 2],
+    },
+    Arc {
+        to: [f64; 2],
+        center: [f64; 2],
+        turn: Option<Turn>,
+    },
 }
 
 #[derive(Debug, Clone)]
 enum Piece {
-    Line { from: [f64; 2], theta: f64 },
+    Line {
+        from: [f64; 2],
+        theta: f64,
+    },
     /// `alpha0` is the polar angle of the start point about `center`; `sign` is +1
     /// for counterclockwise.
-    Arc { center: [f64; 2], radius: f64, alpha0: f64, sign: f64, theta0: f64 },
+    Arc {
+        center: [f64; 2],
+        radius: f64,
+        alpha0: f64,
+        sign: f64,
+        theta0: f64,
+    },
 }
 
 #[derive(Debug, Clone)]
 enum Shape {
-    Chain { pieces: Vec<(f64, f64, Piece)> },
-    Spline { r: CubicSpline, z: CubicSpline, table: Vec<(f64, f64)> },
+    Chain {
+        pieces: Vec<(f64, f64, Piece)>,
+    },
+    Spline {
+        r: CubicSpline,
+        z: CubicSpline,
+        table: Vec<(f64, f64)>,
+    },
 }
 
 /// A validated meridian.
@@ -95,11 +116,17 @@ impl Meridian {
         if start[0] <= 0.0 {
             return Err(CoreError::spec(
                 format!("{field}.start"),
-                format!("r = {} must be positive: the shell must stay off its axis", start[0]),
+                format!(
+                    "r = {} must be positive: the shell must stay off its axis",
+                    start[0]
+                ),
             ));
         }
         if segments.is_empty() {
-            return Err(CoreError::spec(format!("{field}.segments"), "needs at least one segment"));
+            return Err(CoreError::spec(
+                format!("{field}.segments"),
+                "needs at least one segment",
+            ));
         }
         let mut pieces = Vec::with_capacity(segments.len());
         let mut at = start;
@@ -113,10 +140,20 @@ impl Meridian {
                     let d = [to[0] - at[0], to[1] - at[1]];
                     let len = d[0].hypot(d[1]);
                     if len <= 1e-12 * (1.0 + at[0].abs()) {
-                        return Err(CoreError::spec(format!("{path}.line.to"), "a line needs non-zero length"));
+                        return Err(CoreError::spec(
+                            format!("{path}.line.to"),
+                            "a line needs non-zero length",
+                        ));
                     }
                     let theta = d[1].atan2(d[0]);
-                    (Piece::Line { from: at, theta }, len, theta, theta, *to, at[0].min(to[0]))
+                    (
+                        Piece::Line { from: at, theta },
+                        len,
+                        theta,
+                        theta,
+                        *to,
+                        at[0].min(to[0]),
+                    )
                 }
                 SegmentInput::Arc { to, center, turn } => {
                     check_finite(to, &format!("{path}.arc.to"))?;
@@ -124,7 +161,10 @@ impl Meridian {
                     let r0 = (at[0] - center[0]).hypot(at[1] - center[1]);
                     let r1 = (to[0] - center[0]).hypot(to[1] - center[1]);
                     if r0 <= 1e-12 {
-                        return Err(CoreError::spec(format!("{path}.arc.center"), "the centre coincides with the arc's start"));
+                        return Err(CoreError::spec(
+                            format!("{path}.arc.center"),
+                            "the centre coincides with the arc's start",
+                        ));
                     }
                     if (r0 - r1).abs() > 1e-6 * r0 {
                         return Err(CoreError::spec(
@@ -141,7 +181,11 @@ impl Meridian {
                             // Choose the direction whose start tangent continues the previous segment.
                             Some(pt) => {
                                 let ccw = alpha0 + PI / 2.0;
-                                if wrap(ccw - pt).abs() <= wrap(ccw + PI - pt).abs() { 1.0 } else { -1.0 }
+                                if wrap(ccw - pt).abs() <= wrap(ccw + PI - pt).abs() {
+                                    1.0
+                                } else {
+                                    -1.0
+                                }
                             }
                             None => {
                                 return Err(CoreError::spec(
@@ -154,7 +198,10 @@ impl Meridian {
                     let mut sweep = sign * (alpha1 - alpha0);
                     sweep = sweep.rem_euclid(2.0 * PI);
                     if sweep < 1e-12 {
-                        return Err(CoreError::spec(format!("{path}.arc.to"), "an arc needs a non-zero sweep"));
+                        return Err(CoreError::spec(
+                            format!("{path}.arc.to"),
+                            "an arc needs a non-zero sweep",
+                        ));
                     }
                     let theta0 = alpha0 + sign * PI / 2.0;
                     let len = r0 * sweep;
@@ -163,8 +210,18 @@ impl Meridian {
                         let from_start = (sign * (PI - alpha0)).rem_euclid(2.0 * PI);
                         from_start <= sweep
                     };
-                    let r_min = if passes_left { center[0] - r0 } else { at[0].min(to[0]) };
-                    let piece = Piece::Arc { center: *center, radius: r0, alpha0, sign, theta0 };
+                    let r_min = if passes_left {
+                        center[0] - r0
+                    } else {
+                        at[0].min(to[0])
+                    };
+                    let piece = Piece::Arc {
+                        center: *center,
+                        radius: r0,
+                        alpha0,
+                        sign,
+                        theta0,
+                    };
                     (piece, len, theta0, theta0 + sign * sweep, *to, r_min)
                 }
             };
@@ -202,7 +259,12 @@ impl Meridian {
                     }
                     (*theta, *theta)
                 }
-                Piece::Arc { theta0, sign, radius, .. } => {
+                Piece::Arc {
+                    theta0,
+                    sign,
+                    radius,
+                    ..
+                } => {
                     if let Some(e) = last_end {
                         *theta0 = e + wrap(*theta0 - e);
                     }
@@ -212,26 +274,41 @@ impl Meridian {
             debug_assert!(start_theta.is_finite());
             last_end = Some(end_theta);
         }
-        Ok(Self { shape: Shape::Chain { pieces }, length: s0 })
+        Ok(Self {
+            shape: Shape::Chain { pieces },
+            length: s0,
+        })
     }
 
     /// A natural cubic spline through `points` (at least three), parametrised by chord length.
     pub fn spline(points: &[[f64; 2]], field: &str) -> Result<Self> {
         let path = format!("{field}.points");
         if points.len() < 3 {
-            return Err(CoreError::spec(path, "a spline needs at least three points"));
+            return Err(CoreError::spec(
+                path,
+                "a spline needs at least three points",
+            ));
         }
         let mut t = vec![0.0];
         for (k, p) in points.iter().enumerate() {
             check_finite(p, &format!("{path}[{k}]"))?;
             if p[0] <= 0.0 {
-                return Err(CoreError::spec(format!("{path}[{k}]"), format!("r = {} must be positive: the shell must stay off its axis", p[0])));
+                return Err(CoreError::spec(
+                    format!("{path}[{k}]"),
+                    format!(
+                        "r = {} must be positive: the shell must stay off its axis",
+                        p[0]
+                    ),
+                ));
             }
             if k > 0 {
                 let q = points[k - 1];
                 let d = (p[0] - q[0]).hypot(p[1] - q[1]);
                 if d <= 1e-12 * (1.0 + p[0].abs()) {
-                    return Err(CoreError::spec(format!("{path}[{k}]"), "repeats the previous point"));
+                    return Err(CoreError::spec(
+                        format!("{path}[{k}]"),
+                        "repeats the previous point",
+                    ));
                 }
                 t.push(t[k - 1] + d);
             }
@@ -241,8 +318,20 @@ impl Meridian {
         let r = CubicSpline::natural(&t, &rs);
         let z = CubicSpline::natural(&t, &zs);
         // Arc-length table: 5-point Gauss-Legendre on 16 sub-intervals of each span.
-        const GL_X: [f64; 5] = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
-        const GL_W: [f64; 5] = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+        const GL_X: [f64; 5] = [
+            -0.906_179_845_938_664,
+            -0.538_469_310_105_683,
+            0.0,
+            0.538_469_310_105_683,
+            0.906_179_845_938_664,
+        ];
+        const GL_W: [f64; 5] = [
+            0.236_926_885_056_189,
+            0.478_628_670_499_366,
+            0.568_888_888_888_889,
+            0.478_628_670_499_366,
+            0.236_926_885_056_189,
+        ];
         let mut table = vec![(0.0, 0.0)];
         let mut s = 0.0;
         for k in 0..t.len() - 1 {
@@ -256,7 +345,10 @@ impl Meridian {
                     let (dr, dz) = (r.eval(x).1, z.eval(x).1);
                     let speed = dr.hypot(dz);
                     if speed < 1e-9 {
-                        return Err(CoreError::spec(path, format!("the spline has a cusp near point {k}")));
+                        return Err(CoreError::spec(
+                            path,
+                            format!("the spline has a cusp near point {k}"),
+                        ));
                     }
                     piece += 0.5 * (b - a) * GL_W[g] * speed;
                 }
@@ -264,11 +356,20 @@ impl Meridian {
                 table.push((b, s));
                 let rr = r.eval(b).0;
                 if rr <= 0.0 {
-                    return Err(CoreError::spec(path, format!("the fitted curve reaches r = {rr:.6} <= 0 between points {k} and {}", k + 1)));
+                    return Err(CoreError::spec(
+                        path,
+                        format!(
+                            "the fitted curve reaches r = {rr:.6} <= 0 between points {k} and {}",
+                            k + 1
+                        ),
+                    ));
                 }
             }
         }
-        Ok(Self { shape: Shape::Spline { r, z, table }, length: s })
+        Ok(Self {
+            shape: Shape::Spline { r, z, table },
+            length: s,
+        })
     }
 
     /// Total arc length from bead to bead.
@@ -281,7 +382,9 @@ impl Meridian {
         let s = s.clamp(0.0, self.length);
         match &self.shape {
             Shape::Chain { pieces } => {
-                let k = pieces.partition_point(|(s0, _, _)| *s0 <= s).saturating_sub(1);
+                let k = pieces
+                    .partition_point(|(s0, _, _)| *s0 <= s)
+                    .saturating_sub(1);
                 let (s0, _, piece) = &pieces[k];
                 let ds = s - s0;
                 match piece {
@@ -291,7 +394,13 @@ impl Meridian {
                         theta: *theta,
                         kappa1: 0.0,
                     },
-                    Piece::Arc { center, radius, alpha0, sign, theta0 } => {
+                    Piece::Arc {
+                        center,
+                        radius,
+                        alpha0,
+                        sign,
+                        theta0,
+                    } => {
                         let alpha = alpha0 + sign * ds / radius;
                         MeridianPoint {
                             r: center[0] + radius * alpha.cos(),
@@ -304,7 +413,9 @@ impl Meridian {
             }
             Shape::Spline { r, z, table } => {
                 // Locate the table entry, then Newton on the spline parameter.
-                let k = table.partition_point(|(_, ss)| *ss <= s).clamp(1, table.len() - 1);
+                let k = table
+                    .partition_point(|(_, ss)| *ss <= s)
+                    .clamp(1, table.len() - 1);
                 let (t0, s0) = table[k - 1];
                 let (t1, s1) = table[k];
                 let mut t = t0 + (t1 - t0) * (s - s0) / (s1 - s0);
@@ -315,7 +426,10 @@ impl Meridian {
                     let sp = |x: f64| r.eval(x).1.hypot(z.eval(x).1);
                     let h = t - t0;
                     let g = 0.774_596_669_241_483;
-                    let len = h / 2.0 * (5.0 / 9.0 * sp(t0 + h / 2.0 * (1.0 - g)) + 8.0 / 9.0 * sp(t0 + h / 2.0) + 5.0 / 9.0 * sp(t0 + h / 2.0 * (1.0 + g)));
+                    let len = h / 2.0
+                        * (5.0 / 9.0 * sp(t0 + h / 2.0 * (1.0 - g))
+                            + 8.0 / 9.0 * sp(t0 + h / 2.0)
+                            + 5.0 / 9.0 * sp(t0 + h / 2.0 * (1.0 + g)));
                     t -= (s0 + len - s) / dr.hypot(dz);
                 }
                 let (rv, dr, ddr) = r.eval(t);

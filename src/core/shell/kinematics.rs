@@ -62,6 +62,11 @@ pub struct HalfForms {
     pub phi1: Form,
     /// Mean displacement of the chord (for loads).
     pub mean_u: Vec3,
+    /// Gradient of the displacement vector along the chord, `dU/ds`.
+    pub ds: Vec3,
+    /// Derivative of the mean displacement vector around the circumference, `dU/dxi`
+    /// (basis included, not divided by r).
+    pub dxi: Vec3,
 }
 
 pub fn half_forms(mesh: &Mesh, m: usize) -> HalfForms {
@@ -89,6 +94,8 @@ pub fn half_forms(mesh: &Mesh, m: usize) -> HalfForms {
         omega: Vec3(omega.0.map(Form::compact)),
         phi1: phi1.compact(),
         mean_u: mean,
+        ds,
+        dxi,
     }
 }
 
@@ -97,9 +104,8 @@ pub fn half_forms(mesh: &Mesh, m: usize) -> HalfForms {
 pub fn curvature_forms(mesh: &Mesh, i: usize, omegas: &[Vec3]) -> [Form; 3] {
     let n_phi = mesh.grid.n_phi;
     let node = &mesh.nodes[i];
-    let bead = |rot: usize, from: &Vec3| {
-        Vec3([from.r().clone(), Form::dof(rot, -1.0), from.z().clone()])
-    };
+    let bead =
+        |rot: usize, from: &Vec3| Vec3([from.r().clone(), Form::dof(rot, -1.0), from.z().clone()]);
     let (omega, ds) = if i == 0 {
         let o0 = bead(ROT_START, &omegas[0]);
         let d = omegas[0].minus(&o0).scale(1.0 / node.ell);
@@ -131,14 +137,20 @@ pub struct StrainForms {
 
 impl StrainForms {
     pub fn new(mesh: &Mesh) -> Self {
-        let halves: Vec<HalfForms> = (0..mesh.halves.len()).map(|m| half_forms(mesh, m)).collect();
+        let halves: Vec<HalfForms> = (0..mesh.halves.len())
+            .map(|m| half_forms(mesh, m))
+            .collect();
         let omegas: Vec<Vec3> = halves.iter().map(|h| h.omega.clone()).collect();
-        let curvature = (0..mesh.grid.n_phi).map(|i| curvature_forms(mesh, i, &omegas)).collect();
+        let curvature = (0..mesh.grid.n_phi)
+            .map(|i| curvature_forms(mesh, i, &omegas))
+            .collect();
         Self { halves, curvature }
     }
 
     /// Mean of the nodal curvatures at the two ends of half station `m`.
     pub fn mean_curvature(&self, m: usize) -> [Form; 3] {
-        [0, 1, 2].map(|k| ((self.curvature[m][k].clone() + self.curvature[m + 1][k].clone()) * 0.5).compact())
+        [0, 1, 2].map(|k| {
+            ((self.curvature[m][k].clone() + self.curvature[m + 1][k].clone()) * 0.5).compact()
+        })
     }
 }

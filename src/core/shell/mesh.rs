@@ -65,13 +65,26 @@ impl Mesh {
         let n = grid.n_phi;
         let length = tire.meridian.length();
         let h = length / (n - 1) as f64;
-        let laminates: Vec<Laminate> = tire.laminate.regions().iter().map(|r| r.2.clone()).collect();
+        let laminates: Vec<Laminate> = tire
+            .laminate
+            .regions()
+            .iter()
+            .map(|r| r.2.clone())
+            .collect();
         let region = |s: f64| tire.laminate.region_index(s / length);
         let mut nodes: Vec<Node> = (0..n)
             .map(|i| {
                 let s = if i == n - 1 { length } else { h * i as f64 };
                 let p = tire.meridian.at(s);
-                Node { s, r: p.r, z: p.z, theta: p.theta, kappa1: p.kappa1, ell: 0.0, laminate: region(s) }
+                Node {
+                    s,
+                    r: p.r,
+                    z: p.z,
+                    theta: p.theta,
+                    kappa1: p.kappa1,
+                    ell: 0.0,
+                    laminate: region(s),
+                }
             })
             .collect();
         let halves: Vec<Half> = (0..n - 1)
@@ -80,7 +93,14 @@ impl Mesh {
                 let (dr, dz) = (b.r - a.r, b.z - a.z);
                 let ell = dr.hypot(dz);
                 let s = 0.5 * (a.s + b.s);
-                Half { s, r: 0.5 * (a.r + b.r), z: 0.5 * (a.z + b.z), ell, tangent: [dr / ell, dz / ell], laminate: region(s) }
+                Half {
+                    s,
+                    r: 0.5 * (a.r + b.r),
+                    z: 0.5 * (a.z + b.z),
+                    ell,
+                    tangent: [dr / ell, dz / ell],
+                    laminate: region(s),
+                }
             })
             .collect();
         for i in 0..n {
@@ -88,7 +108,14 @@ impl Mesh {
             let right = if i + 1 < n { halves[i].ell } else { 0.0 };
             nodes[i].ell = 0.5 * (left + right);
         }
-        Self { grid, length, nodes, halves, laminates, circ: Circumferential::new(grid.n_xi) }
+        Self {
+            grid,
+            length,
+            nodes,
+            halves,
+            laminates,
+            circ: Circumferential::new(grid.n_xi),
+        }
     }
 
     pub fn n_dof(&self) -> usize {

@@ -33,6 +33,7 @@
 pub mod form;
 pub mod kinematics;
 pub mod mesh;
+pub mod prestress;
 pub mod stiffness;
 
 pub use mesh::Mesh;

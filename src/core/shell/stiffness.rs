@@ -13,9 +13,9 @@
 //! definite ABD gives a positive semi-definite `K`, singular only for rigid motions.
 //! The harmonic system for `e^{i n xi}` is `K_n = dxi sum_ab s_ab(n) M_ab`.
 
-use super::form::Form;
 use super::kinematics::StrainForms;
 use super::mesh::Mesh;
+use super::prestress::{add_forms as add_quadratic, add_prestress, Prestress};
 use super::HALF_BANDWIDTH;
 use crate::core::circumferential::MAX_ORDER;
 use crate::core::solve::band::Band;
@@ -25,35 +25,34 @@ use num_complex::Complex64;
 #[derive(Debug, Clone)]
 pub struct Operator {
     pub n_dof: usize,
+    /// False once a follower pressure makes the operator unsymmetric.
+    pub hermitian: bool,
     /// `m[a][b]`.
     pub m: Vec<Vec<Band<f64>>>,
     pub forms: StrainForms,
 }
 
-/// Adds `w * sum_xy d[x][y] f_x f_y` to the blocks.
-fn add_quadratic(m: &mut [Vec<Band<f64>>], w: f64, fx: &[Form], fy: &[Form], d: impl Fn(usize, usize) -> f64) {
-    for (x, ex) in fx.iter().enumerate() {
-        for (y, ey) in fy.iter().enumerate() {
-            let dxy = d(x, y);
-            if dxy == 0.0 {
-                continue;
-            }
-            let s = w * dxy;
-            for &(p, a, cp) in &ex.0 {
-                for &(q, b, cq) in &ey.0 {
-                    m[a as usize][b as usize].add(p, q, s * cp * cq);
-                }
-            }
-        }
-    }
-}
-
 impl Operator {
+    /// The elastic stiffness about the unloaded shape.
     pub fn new(mesh: &Mesh) -> Self {
+        Self::build(mesh, None)
+    }
+
+    /// The stiffness about an inflated state: elastic, initial stress and follower
+    /// pressure (see `prestress`).
+    pub fn prestressed(mesh: &Mesh, prestress: &Prestress) -> Self {
+        Self::build(mesh, Some(prestress))
+    }
+
+    fn build(mesh: &Mesh, prestress: Option<&Prestress>) -> Self {
         let n_dof = mesh.n_dof();
         let forms = StrainForms::new(mesh);
         let mut m: Vec<Vec<Band<f64>>> = (0..=MAX_ORDER)
-            .map(|_| (0..=MAX_ORDER).map(|_| Band::zeros(n_dof, HALF_BANDWIDTH)).collect())
+            .map(|_| {
+                (0..=MAX_ORDER)
+                    .map(|_| Band::zeros(n_dof, HALF_BANDWIDTH))
+                    .collect()
+            })
             .collect();
         for (k, half) in mesh.halves.iter().enumerate() {
             let abd = mesh.laminates[half.laminate].abd();
@@ -70,7 +69,19 @@ impl Operator {
             let k = &forms.curvature[i];
             add_quadratic(&mut m, w, k, k, |x, y| abd[x + 3][y + 3]);
         }
-        Self { n_dof, m, forms }
+        let hermitian = match prestress {
+            Some(pre) => {
+                add_prestress(&mut m, mesh, &forms, pre);
+                pre.pressure == 0.0
+            }
+            None => true,
+        };
+        Self {
+            n_dof,
+            hermitian,
+            m,
+            forms,
+        }
     }
 
     /// `K_n`, the stiffness of harmonic `n`.

@@ -23,12 +23,20 @@ pub struct Band<T> {
 
 impl<T: Copy + Default + AddAssign + Mul<Output = T>> Band<T> {
     pub fn zeros(n: usize, kb: usize) -> Self {
-        Self { n, kb, data: vec![T::default(); n * (2 * kb + 1)] }
+        Self {
+            n,
+            kb,
+            data: vec![T::default(); n * (2 * kb + 1)],
+        }
     }
 
     #[inline]
     fn idx(&self, i: usize, j: usize) -> usize {
-        debug_assert!(i.abs_diff(j) <= self.kb, "({i}, {j}) outside band {}", self.kb);
+        debug_assert!(
+            i.abs_diff(j) <= self.kb,
+            "({i}, {j}) outside band {}",
+            self.kb
+        );
         i * (2 * self.kb + 1) + (j + self.kb - i)
     }
 
@@ -154,7 +162,10 @@ impl BandLu {
                 }
             }
             if best <= SINGULAR_PIVOT * scale {
-                return Err(SmallPivot { index: j, relative: best / scale });
+                return Err(SmallPivot {
+                    index: j,
+                    relative: best / scale,
+                });
             }
             pivots[j] = j + p;
             ju = ju.max((j + ku + p).min(n - 1));
@@ -181,7 +192,14 @@ impl BandLu {
                 }
             }
         }
-        Ok(Self { n, kl, kv, ldab, ab, pivots })
+        Ok(Self {
+            n,
+            kl,
+            kv,
+            ldab,
+            ab,
+            pivots,
+        })
     }
 
     /// Solves `A x = b` in place.
@@ -212,7 +230,8 @@ impl BandLu {
 
     /// Bytes held.
     pub fn bytes(&self) -> usize {
-        self.ab.len() * std::mem::size_of::<Complex64>() + self.pivots.len() * std::mem::size_of::<usize>()
+        self.ab.len() * std::mem::size_of::<Complex64>()
+            + self.pivots.len() * std::mem::size_of::<usize>()
     }
 }
 
@@ -248,7 +267,11 @@ impl BandCholesky {
                 continue;
             }
             for j in lo..=i {
-                let mut acc = if pinned[j] { Complex64::default() } else { a.data[i * aw + (j + kb - i)] };
+                let mut acc = if pinned[j] {
+                    Complex64::default()
+                } else {
+                    a.data[i * aw + (j + kb - i)]
+                };
                 let klo = lo.max(j.saturating_sub(kb));
                 if j < i {
                     let lj = &done[j * w..(j + 1) * w];
@@ -268,7 +291,10 @@ impl BandCholesky {
                         d -= row[k + kb - i].norm_sqr();
                     }
                     if d <= SINGULAR_PIVOT * scale {
-                        return Err(SmallPivot { index: i, relative: d / scale });
+                        return Err(SmallPivot {
+                            index: i,
+                            relative: d / scale,
+                        });
                     }
                     row[kb] = Complex64::new(d.sqrt(), 0.0);
                 }
@@ -320,7 +346,9 @@ mod tests {
         let mut a = Band::<Complex64>::zeros(n, kb);
         let mut seed = 7u64;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((seed >> 33) as f64 / (1u64 << 31) as f64) - 0.5
         };
         for i in 0..n {
@@ -335,7 +363,11 @@ mod tests {
         let mut b = a.mul_vec(&x);
         let lu = BandLu::factor(&a).unwrap();
         lu.solve_in_place(&mut b);
-        let err = x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+        let err = x
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
         assert!(err < 1e-9, "max error {err}");
     }
 
@@ -349,7 +381,10 @@ mod tests {
             let (lo, hi) = a.row_range(i);
             for j in lo..=hi {
                 if j < i {
-                    let x = c(((i * 7 + j * 3) % 5) as f64 * 0.1, ((i + 2 * j) % 3) as f64 * 0.1 - 0.1);
+                    let x = c(
+                        ((i * 7 + j * 3) % 5) as f64 * 0.1,
+                        ((i + 2 * j) % 3) as f64 * 0.1 - 0.1,
+                    );
                     a.add(i, j, x);
                     a.add(j, i, x.conj());
                 }
@@ -358,16 +393,33 @@ mod tests {
         }
         let x: Vec<Complex64> = (0..n).map(|i| c(1.0 + i as f64, -0.5 * i as f64)).collect();
         let mut b = a.mul_vec(&x);
-        BandCholesky::factor(&a, &vec![false; n]).unwrap().solve_in_place(&mut b);
-        let err = x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max);
+        BandCholesky::factor(&a, &vec![false; n])
+            .unwrap()
+            .solve_in_place(&mut b);
+        let err = x
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
         assert!(err < 1e-11, "max error {err}");
         let mut indefinite = a.clone();
         indefinite.add(7, 7, c(-10.0, 0.0));
-        assert_eq!(BandCholesky::factor(&indefinite, &vec![false; n]).unwrap_err().index, 7);
+        assert_eq!(
+            BandCholesky::factor(&indefinite, &vec![false; n])
+                .unwrap_err()
+                .index,
+            7
+        );
         // LU still solves the indefinite (but regular) system.
         let mut b = indefinite.mul_vec(&x);
         BandLu::factor(&indefinite).unwrap().solve_in_place(&mut b);
-        assert!(x.iter().zip(&b).map(|(p, q)| (p - q).norm()).fold(0.0, f64::max) < 1e-10);
+        assert!(
+            x.iter()
+                .zip(&b)
+                .map(|(p, q)| (p - q).norm())
+                .fold(0.0, f64::max)
+                < 1e-10
+        );
     }
 
     /// A singular band matrix is reported with the pivot that failed.

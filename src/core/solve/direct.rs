@@ -28,7 +28,10 @@ pub struct DirectFactor {
 
 impl std::fmt::Debug for DirectFactor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DirectFactor").field("n_free", &self.n_free).field("nnz", &self.nnz).finish()
+        f.debug_struct("DirectFactor")
+            .field("n_free", &self.n_free)
+            .field("nnz", &self.nnz)
+            .finish()
     }
 }
 
@@ -38,7 +41,9 @@ fn grid_modes(mesh: &Mesh, modes: &[FreeMode]) -> Vec<FreeMode> {
     let mut out = Vec::new();
     for m in modes {
         let phases: Vec<Complex64> = if m.harmonic == 0 {
-            let k = (0..nd).max_by(|&a, &b| m.vector[a].norm().total_cmp(&m.vector[b].norm())).unwrap_or(0);
+            let k = (0..nd)
+                .max_by(|&a, &b| m.vector[a].norm().total_cmp(&m.vector[b].norm()))
+                .unwrap_or(0);
             vec![m.vector[k].conj() / m.vector[k].norm()]
         } else {
             vec![Complex64::new(1.0, 0.0), Complex64::new(0.0, -1.0)]
@@ -51,14 +56,23 @@ fn grid_modes(mesh: &Mesh, modes: &[FreeMode]) -> Vec<FreeMode> {
                     v[j * nd + p] = Complex64::new((m.vector[p] * e).re, 0.0);
                 }
             }
-            out.push(FreeMode { vector: v, ..m.clone() });
+            out.push(FreeMode {
+                vector: v,
+                ..m.clone()
+            });
         }
     }
     out
 }
 
 impl DirectFactor {
-    pub fn new(mesh: &Mesh, op: &Operator, fixed: &[usize], modes: &[FreeMode], progress: &mut dyn Progress) -> Result<Self> {
+    pub fn new(
+        mesh: &Mesh,
+        op: &Operator,
+        fixed: &[usize],
+        modes: &[FreeMode],
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
         let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
         let n = n_xi * nd;
         let mut pinned = vec![false; n];
@@ -88,7 +102,9 @@ impl DirectFactor {
                     if c == 0.0 {
                         continue;
                     }
-                    let block = blocks.entry(shift).or_insert_with(|| Band::zeros(nd, HALF_BANDWIDTH));
+                    let block = blocks
+                        .entry(shift)
+                        .or_insert_with(|| Band::zeros(nd, HALF_BANDWIDTH));
                     let src = &op.m[a][b];
                     for p in 0..nd {
                         let (lo, hi) = src.row_range(p);
@@ -106,7 +122,9 @@ impl DirectFactor {
         let mut triplets = Vec::with_capacity(n_free * 17 * blocks.len());
         for j in 0..n_xi {
             for p in 0..nd {
-                let Some(row) = index[j * nd + p] else { continue };
+                let Some(row) = index[j * nd + p] else {
+                    continue;
+                };
                 for (&shift, block) in &blocks {
                     let jj = (j + shift) % n_xi;
                     let (lo, hi) = block.row_range(p);
@@ -123,12 +141,20 @@ impl DirectFactor {
             }
         }
         let nnz = triplets.len();
-        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n_free, n_free, &triplets).map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
+        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n_free, n_free, &triplets)
+            .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
         drop(triplets);
         check(progress, "sparse LU", 2, 3)?;
-        let lu = mat.sp_lu().map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
+        let lu = mat
+            .sp_lu()
+            .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
         check(progress, "sparse LU", 3, 3)?;
-        Ok(Self { lu, index, n_free, nnz })
+        Ok(Self {
+            lu,
+            index,
+            n_free,
+            nnz,
+        })
     }
 
     pub fn solve(&self, f: &Spectrum, mesh: &Mesh) -> Spectrum {

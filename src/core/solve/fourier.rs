@@ -28,10 +28,15 @@ enum HarmonicFactor {
 }
 
 impl HarmonicFactor {
-    fn new(k: &Band<Complex64>, pinned: &[bool]) -> std::result::Result<Self, super::band::SmallPivot> {
-        match BandCholesky::factor(k, pinned) {
-            Ok(c) => Ok(Self::Cholesky(c)),
-            Err(_) => {
+    fn new(
+        k: &Band<Complex64>,
+        pinned: &[bool],
+        hermitian: bool,
+    ) -> std::result::Result<Self, super::band::SmallPivot> {
+        // Cholesky reads only the lower band, so it is tried only on Hermitian matrices.
+        match hermitian.then(|| BandCholesky::factor(k, pinned)) {
+            Some(Ok(c)) => Ok(Self::Cholesky(c)),
+            _ => {
                 let mut a = k.clone();
                 for (d, _) in pinned.iter().enumerate().filter(|(_, p)| **p) {
                     a.pin(d);
@@ -55,7 +60,13 @@ impl HarmonicFactor {
 }
 
 impl FourierFactor {
-    pub fn new(harmonics: &[Band<Complex64>], fixed: &[usize], modes: &[FreeMode], progress: &mut dyn Progress) -> Result<Self> {
+    pub fn new(
+        harmonics: &[Band<Complex64>],
+        fixed: &[usize],
+        modes: &[FreeMode],
+        hermitian: bool,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
         let total = harmonics.len();
         let mut lus = Vec::with_capacity(total);
         let mut pins = Vec::with_capacity(total);
@@ -66,7 +77,12 @@ impl FourierFactor {
             for &d in fixed.iter().chain(&p) {
                 pinned[d] = true;
             }
-            let lu = HarmonicFactor::new(k, &pinned).map_err(|e| CoreError::Singular { harmonic: n, pivot: e.index, size: e.relative })?;
+            let lu =
+                HarmonicFactor::new(k, &pinned, hermitian).map_err(|e| CoreError::Singular {
+                    harmonic: n,
+                    pivot: e.index,
+                    size: e.relative,
+                })?;
             lus.push(lu);
             pins.push(p);
             check(progress, "factorize harmonics", n + 1, total)?;

@@ -33,7 +33,10 @@ use rigid::FreeMode;
 /// The unknowns the supports fix, the same at every station.
 pub fn fixed_dofs(supports: &Supports, n_phi: usize) -> Vec<usize> {
     let mut fixed = Vec::new();
-    for (end, node, rot) in [(&supports.start, 0, ROT_START), (&supports.end, n_phi - 1, rot_end(n_phi))] {
+    for (end, node, rot) in [
+        (&supports.start, 0, ROT_START),
+        (&supports.end, n_phi - 1, rot_end(n_phi)),
+    ] {
         if end.rotation {
             fixed.push(rot);
         }
@@ -71,17 +74,58 @@ pub struct System {
 
 impl System {
     /// Assembles and factorizes the shell of `tire` on `grid`.
-    pub fn build(tire: &Tire, grid: Grid, route: Route, progress: &mut dyn Progress) -> Result<Self> {
+    pub fn build(
+        tire: &Tire,
+        grid: Grid,
+        route: Route,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
         let mesh = Mesh::new(tire, grid);
         let operator = Operator::new(&mesh);
-        let fixed = fixed_dofs(&tire.supports, grid.n_phi);
-        let free_modes: Vec<FreeMode> = (0..=1.min(grid.harmonics() - 1)).flat_map(|n| rigid::free_modes(&mesh, n, &fixed)).collect();
-        let harmonics: Vec<Band<Complex64>> = (0..grid.harmonics()).map(|n| operator.harmonic(&mesh, n)).collect();
+        Self::from_operator(mesh, operator, &tire.supports, route, progress)
+    }
+
+    /// Factorizes an assembled operator (elastic, or prestressed about an inflated state).
+    pub fn from_operator(
+        mesh: Mesh,
+        operator: Operator,
+        supports: &Supports,
+        route: Route,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
+        let grid = mesh.grid;
+        let fixed = fixed_dofs(supports, grid.n_phi);
+        let free_modes: Vec<FreeMode> = (0..=1.min(grid.harmonics() - 1))
+            .flat_map(|n| rigid::free_modes(&mesh, n, &fixed))
+            .collect();
+        let harmonics: Vec<Band<Complex64>> = (0..grid.harmonics())
+            .map(|n| operator.harmonic(&mesh, n))
+            .collect();
         let factor = match route {
-            Route::Fourier => Factor::Fourier(fourier::FourierFactor::new(&harmonics, &fixed, &free_modes, progress)?),
-            Route::Direct => Factor::Direct(direct::DirectFactor::new(&mesh, &operator, &fixed, &free_modes, progress)?),
+            Route::Fourier => Factor::Fourier(fourier::FourierFactor::new(
+                &harmonics,
+                &fixed,
+                &free_modes,
+                operator.hermitian,
+                progress,
+            )?),
+            Route::Direct => Factor::Direct(direct::DirectFactor::new(
+                &mesh,
+                &operator,
+                &fixed,
+                &free_modes,
+                progress,
+            )?),
         };
-        Ok(Self { mesh, operator, route, fixed, free_modes, harmonics, factor })
+        Ok(Self {
+            mesh,
+            operator,
+            route,
+            fixed,
+            free_modes,
+            harmonics,
+            factor,
+        })
     }
 
     pub fn grid(&self) -> Grid {
@@ -92,11 +136,18 @@ impl System {
     pub fn bytes(&self) -> usize {
         let band = |b: &Band<Complex64>| b.n * (2 * b.kb + 1) * 16;
         let k: usize = self.harmonics.iter().map(band).sum();
-        let m = self.operator.m.iter().flatten().map(|b| b.n * (2 * b.kb + 1) * 8).sum::<usize>();
-        k + m + match &self.factor {
-            Factor::Fourier(f) => f.bytes(),
-            Factor::Direct(d) => d.bytes(),
-        }
+        let m = self
+            .operator
+            .m
+            .iter()
+            .flatten()
+            .map(|b| b.n * (2 * b.kb + 1) * 8)
+            .sum::<usize>();
+        k + m
+            + match &self.factor {
+                Factor::Fourier(f) => f.bytes(),
+                Factor::Direct(d) => d.bytes(),
+            }
     }
 
     /// Solves for the displacements under the load vector `f`.
@@ -120,13 +171,19 @@ impl System {
     fn check_equilibrated(&self, f: &Spectrum) -> Result<()> {
         let mut motions = Vec::new();
         for m in &self.free_modes {
-            let Some(h) = f.harmonics.get(&m.harmonic) else { continue };
+            let Some(h) = f.harmonics.get(&m.harmonic) else {
+                continue;
+            };
             let norm_f = h.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
             let along: Complex64 = m.vector.iter().zip(h).map(|(x, y)| x.conj() * y).sum();
             if along.norm() > 1e-9 * norm_f {
                 // Net generalised force: n_xi |rho^H F_n| for a unit-amplitude motion.
                 let unit = m.vector.iter().map(|x| x.norm()).fold(0.0, f64::max);
-                motions.push(FreeMotion { motion: m.motion, what: m.what, amount: f.n_xi as f64 * along.norm() / unit.max(f64::MIN_POSITIVE) });
+                motions.push(FreeMotion {
+                    motion: m.motion,
+                    what: m.what,
+                    amount: f.n_xi as f64 * along.norm() / unit.max(f64::MIN_POSITIVE),
+                });
             }
         }
         if motions.is_empty() {

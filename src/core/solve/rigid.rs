@@ -53,7 +53,13 @@ pub fn basis(mesh: &Mesh, n: usize) -> Vec<(Vec<Complex64>, &'static str, &'stat
             let mut spin = vec![c(0.0, 0.0); nd];
             for i in 0..n_phi {
                 set(&mut axial, i, c(0.0, 0.0), c(0.0, 0.0), c(1.0, 0.0));
-                set(&mut spin, i, c(0.0, 0.0), c(mesh.nodes[i].r, 0.0), c(0.0, 0.0));
+                set(
+                    &mut spin,
+                    i,
+                    c(0.0, 0.0),
+                    c(mesh.nodes[i].r, 0.0),
+                    c(0.0, 0.0),
+                );
             }
             out.push((axial, "translate along its axis", "force"));
             out.push((spin, "turn about its axis", "moment"));
@@ -83,13 +89,27 @@ pub fn free_modes(mesh: &Mesh, n: usize, fixed: &[usize]) -> Vec<FreeMode> {
         return Vec::new();
     }
     let k = basis.len();
-    let norms: Vec<f64> = basis.iter().map(|(v, _, _)| v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt()).collect();
+    let norms: Vec<f64> = basis
+        .iter()
+        .map(|(v, _, _)| v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt())
+        .collect();
     // Constraint matrix: the basis (normalised) at the fixed unknowns, padded to k rows.
     let rows = fixed.len().max(k);
-    let a = DMatrix::<Complex64>::from_fn(rows, k, |r, j| if r < fixed.len() { basis[j].0[fixed[r]] / norms[j] } else { Complex64::default() });
+    let a = DMatrix::<Complex64>::from_fn(rows, k, |r, j| {
+        if r < fixed.len() {
+            basis[j].0[fixed[r]] / norms[j]
+        } else {
+            Complex64::default()
+        }
+    });
     let svd = a.svd(false, true);
     let v_t = svd.v_t.expect("requested V^T");
-    let smax = svd.singular_values.iter().cloned().fold(0.0, f64::max).max(1.0);
+    let smax = svd
+        .singular_values
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max)
+        .max(1.0);
     let mut modes = Vec::new();
     for (idx, &sv) in svd.singular_values.iter().enumerate() {
         if sv > 1e-9 * smax {
@@ -109,19 +129,36 @@ pub fn free_modes(mesh: &Mesh, n: usize, fixed: &[usize]) -> Vec<FreeMode> {
         }
         let norm = vector.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
         vector.iter_mut().for_each(|x| *x /= norm);
-        let dominant = (0..k).max_by(|&x, &y| (alpha[x].norm() * norms[x]).total_cmp(&(alpha[y].norm() * norms[y]))).unwrap_or(0);
-        modes.push(FreeMode { harmonic: n, vector, motion: basis[dominant].1, what: basis[dominant].2 });
+        let dominant = (0..k)
+            .max_by(|&x, &y| (alpha[x].norm() * norms[x]).total_cmp(&(alpha[y].norm() * norms[y])))
+            .unwrap_or(0);
+        modes.push(FreeMode {
+            harmonic: n,
+            vector,
+            motion: basis[dominant].1,
+            what: basis[dominant].2,
+        });
     }
     // Make later modes orthogonal to earlier ones (Gram-Schmidt) for the projection.
     for a in 0..modes.len() {
         for b in 0..a {
-            let dotp: Complex64 = modes[b].vector.iter().zip(&modes[a].vector).map(|(x, y)| x.conj() * y).sum();
+            let dotp: Complex64 = modes[b]
+                .vector
+                .iter()
+                .zip(&modes[a].vector)
+                .map(|(x, y)| x.conj() * y)
+                .sum();
             let vb = modes[b].vector.clone();
             for (y, x) in modes[a].vector.iter_mut().zip(&vb) {
                 *y -= dotp * x;
             }
         }
-        let norm = modes[a].vector.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        let norm = modes[a]
+            .vector
+            .iter()
+            .map(|x| x.norm_sqr())
+            .sum::<f64>()
+            .sqrt();
         modes[a].vector.iter_mut().for_each(|x| *x /= norm);
     }
     modes
@@ -132,7 +169,9 @@ pub fn pins(modes: &[FreeMode]) -> Vec<usize> {
     let mut work: Vec<Vec<Complex64>> = modes.iter().map(|m| m.vector.clone()).collect();
     let mut pins = Vec::new();
     for a in 0..work.len() {
-        let p = (0..work[a].len()).max_by(|&x, &y| work[a][x].norm().total_cmp(&work[a][y].norm())).unwrap_or(0);
+        let p = (0..work[a].len())
+            .max_by(|&x, &y| work[a][x].norm().total_cmp(&work[a][y].norm()))
+            .unwrap_or(0);
         pins.push(p);
         for b in a + 1..work.len() {
             let ratio = work[b][p] / work[a][p];
@@ -148,7 +187,12 @@ pub fn pins(modes: &[FreeMode]) -> Vec<usize> {
 /// Removes the component along each (orthonormal) mode from `q`.
 pub fn project_out(q: &mut [Complex64], modes: &[FreeMode]) {
     for m in modes {
-        let dotp: Complex64 = m.vector.iter().zip(q.iter()).map(|(x, y)| x.conj() * y).sum();
+        let dotp: Complex64 = m
+            .vector
+            .iter()
+            .zip(q.iter())
+            .map(|(x, y)| x.conj() * y)
+            .sum();
         for (y, x) in q.iter_mut().zip(&m.vector) {
             *y -= dotp * x;
         }

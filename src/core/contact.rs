@@ -1,0 +1,520 @@
+//! The inflated tire on a rigid flat road: unilateral contact and axle forces.
+//!
+//! # Setting
+//! The tire is inflated first (elastic stiffness about the unloaded shape); the road
+//! load is then an increment about that inflated state, resisted by the prestressed
+//! stiffness `K = K_E + K_G(N0) - P(p)` (see `shell::prestress`), factorized once
+//! per (tire, grid, pressure) and reused by every load.
+//!
+//! The spin axis is our `z`; the road is the plane `x = R_f - delta` below the
+//! wheel centre, touching the tire at `xi = 0`. `R_f` is the largest `x` of the
+//! inflated contact surface (the mid-surface moved out along the normal by
+//! `tread_offset`), so `delta` is the deflection from the inflated free shape and
+//! `R_f - delta` the loaded radius.
+//!
+//! # Contact
+//! Frictionless and unilateral on the nodes of a candidate window: with `lambda_k
+//! >= 0` the force the road exerts on node `k` (along `-x`) and `g_k >= 0` its gap,
+//!
+//! ```text
+//!   g = (R_f - delta - x0) + C lambda >= 0,   lambda >= 0,   lambda . g = 0
+//! ```
+//!
+//! where `C` is the compliance of the candidates (x-displacement at k per unit
+//! road force at l, sign flipped), built from one solve per candidate meridian node
+//! and source direction by rotational symmetry. The patch is found by a primal-dual
+//! active-set iteration (Hintermueller, Ito & Kunisch, SIAM J. Optim. 13 (2002) 865),
+//! with the total load as an extra equation when the load, not the deflection, is
+//! given. The vertical stiffness at the answer is `dF/d delta = 1^T C_AA^-1 1`.
+//!
+//! The contact forces are then applied as a load case to the prestressed system, so
+//! the answer carries the same residual and equilibrium checks as any solve, and the
+//! axle force from the bead reactions balances the contact force to round-off.
+
+use crate::core::error::{CoreError, Result};
+use crate::core::grid::{Grid, Route};
+use crate::core::progress::Progress;
+use crate::core::shell::prestress::Prestress;
+use crate::core::shell::{dof, Mesh, Operator};
+use crate::core::solution::{Solution, Wrench};
+use crate::core::solve::System;
+use crate::core::spectrum::Spectrum;
+use crate::core::tire::{Loads, Tire};
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+
+/// A node that may touch the road.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Meridian node and circumferential station.
+    pub i: usize,
+    pub j: usize,
+    /// x of the inflated contact surface (toward the road).
+    pub x0: f64,
+    /// Road-plane coordinates: along the rolling direction and along the axis.
+    pub along: f64,
+    pub across: f64,
+    /// Tributary extents in those directions and the tributary area.
+    pub d_along: f64,
+    pub d_across: f64,
+    pub area: f64,
+}
+
+/// How a loaded solve is driven.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    /// Total vertical load the road carries.
+    Load(f64),
+    /// Deflection from the inflated free shape.
+    Deflection(f64),
+}
+
+/// Most active-set iterations before giving up.
+pub const MAX_ITERATIONS: usize = 100;
+
+/// The inflated, prestressed tire ready for road loads.
+#[derive(Debug)]
+pub struct RoadContact {
+    pub pressure: f64,
+    pub tread_offset: f64,
+    /// Inflated state (elastic solve of the pressure alone).
+    pub inflation: Solution,
+    /// The prestressed, factorized system for road loads.
+    pub system: System,
+    pub candidates: Vec<Candidate>,
+    /// Compliance, row-major `m x m`.
+    compliance: Vec<f64>,
+    /// Largest x of the inflated contact surface: the free inflated radius.
+    pub free_radius: f64,
+    /// Deflection the candidate window covers.
+    pub max_deflection: f64,
+}
+
+/// One loaded answer.
+#[derive(Debug, Clone)]
+pub struct Contact {
+    pub load: f64,
+    pub deflection: f64,
+    pub loaded_radius: f64,
+    /// dF/d delta at this state (patch held fixed).
+    pub stiffness: f64,
+    /// Road force on each candidate (zero off the patch).
+    pub forces: Vec<f64>,
+    /// Gap of each candidate after loading (zero on the patch).
+    pub gaps: Vec<f64>,
+    pub iterations: usize,
+    /// The road load as a load case on the prestressed system: displacements from
+    /// the inflated state, reactions, checks.
+    pub increment: Solution,
+}
+
+impl RoadContact {
+    /// Inflates `tire` to `pressure` and prepares contact with a flat road for
+    /// deflections up to `max_deflection`.
+    pub fn build(
+        tire: &Tire,
+        grid: Grid,
+        route: Route,
+        pressure: f64,
+        tread_offset: f64,
+        max_deflection: f64,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
+        if !(max_deflection.is_finite() && max_deflection > 0.0) {
+            return Err(CoreError::spec(
+                "max_deflection",
+                format!("must be a positive number, got {max_deflection}"),
+            ));
+        }
+        let elastic = System::build(tire, grid, Route::Fourier, progress)?;
+        let inflation = Solution::solve(&elastic, &Loads::pressure(pressure))?;
+        let n0 = half_station_resultants(&elastic, &inflation);
+        let mesh = Mesh::new(tire, grid);
+        let op = Operator::prestressed(&mesh, &Prestress { pressure, n0 });
+        let system = System::from_operator(mesh, op, &tire.supports, route, progress)?;
+        if !system.free_modes.is_empty() {
+            return Err(CoreError::spec(
+                "supports",
+                "a loaded tire needs beads held on the rim: the supports leave it free to move",
+            ));
+        }
+        let mesh = &system.mesh;
+        let (n_phi, n_xi) = (grid.n_phi, grid.n_xi);
+        let ur = inflation.profile("u_r", 0.0);
+        let uz = inflation.profile("u_z", 0.0);
+        let vv = inflation.profile("v", 0.0);
+        // Inflated contact surface of each node: radius, circumferential shift and axial position.
+        let surf: Vec<(f64, f64, f64)> = (0..n_phi)
+            .map(|i| {
+                let nd = &mesh.nodes[i];
+                let n = nd.normal();
+                (
+                    nd.r + ur[i] + tread_offset * n[0],
+                    vv[i],
+                    nd.z + uz[i] + tread_offset * n[1],
+                )
+            })
+            .collect();
+        let free_radius = surf.iter().map(|s| s.0).fold(f64::MIN, f64::max);
+        let reach = free_radius - 1.1 * max_deflection;
+        let dxi = mesh.circ.dxi;
+        let mut candidates = Vec::new();
+        for i in 1..n_phi - 1 {
+            let (rr, v, z) = surf[i];
+            if rr < reach {
+                continue;
+            }
+            let d_across = 0.5
+                * (mesh.nodes[i + 1].z - mesh.nodes[i - 1].z)
+                    .abs()
+                    .max(mesh.nodes[i].ell * 0.5);
+            for j in 0..n_xi {
+                let xi = mesh.circ.xi(j);
+                let x0 = rr * xi.cos() - v * xi.sin();
+                if x0 < reach {
+                    continue;
+                }
+                let along = rr * xi.sin() + v * xi.cos();
+                candidates.push(Candidate {
+                    i,
+                    j,
+                    x0,
+                    along,
+                    across: z,
+                    d_along: rr * dxi,
+                    d_across,
+                    area: mesh.nodes[i].ell * mesh.nodes[i].r * dxi,
+                });
+            }
+        }
+        if candidates.is_empty() {
+            return Err(CoreError::spec(
+                "max_deflection",
+                "no node of the tire comes within reach of the road",
+            ));
+        }
+        let compliance = compliance(&system, &candidates)?;
+        Ok(Self {
+            pressure,
+            tread_offset,
+            inflation,
+            system,
+            candidates,
+            compliance,
+            free_radius,
+            max_deflection,
+        })
+    }
+
+    fn c(&self, k: usize, l: usize) -> f64 {
+        self.compliance[k * self.candidates.len() + l]
+    }
+
+    /// Solves the contact problem for a load or a deflection.
+    pub fn solve(&self, drive: Drive) -> Result<Contact> {
+        let m = self.candidates.len();
+        match drive {
+            Drive::Load(f) if !(f.is_finite() && f > 0.0) => {
+                return Err(CoreError::spec(
+                    "load",
+                    format!("must be a positive number, got {f}"),
+                ))
+            }
+            Drive::Deflection(d) if !(d.is_finite() && d > 0.0) => {
+                return Err(CoreError::spec(
+                    "deflection",
+                    format!("must be a positive number, got {d}"),
+                ))
+            }
+            _ => {}
+        }
+        let base: Vec<f64> = self
+            .candidates
+            .iter()
+            .map(|c| self.free_radius - c.x0)
+            .collect();
+        // Start from the nodes a rigid road would touch at a small deflection.
+        let guess = match drive {
+            Drive::Deflection(d) => d,
+            Drive::Load(_) => 0.05 * self.max_deflection,
+        };
+        let mut active: Vec<bool> = base.iter().map(|b| *b < guess).collect();
+        if !active.iter().any(|a| *a) {
+            let k = (0..m)
+                .min_by(|&a, &b| base[a].total_cmp(&base[b]))
+                .unwrap_or(0);
+            active[k] = true;
+        }
+        let mut lambda = vec![0.0; m];
+        for it in 1..=MAX_ITERATIONS {
+            let idx: Vec<usize> = (0..m).filter(|&k| active[k]).collect();
+            let na = idx.len();
+            let extra = matches!(drive, Drive::Load(_)) as usize;
+            let mut a = DMatrix::<f64>::zeros(na + extra, na + extra);
+            let mut rhs = DVector::<f64>::zeros(na + extra);
+            for (r, &k) in idx.iter().enumerate() {
+                for (c, &l) in idx.iter().enumerate() {
+                    a[(r, c)] = self.c(k, l);
+                }
+                rhs[r] = -base[k];
+            }
+            match drive {
+                Drive::Load(f) => {
+                    for r in 0..na {
+                        a[(r, na)] = -1.0;
+                        a[(na, r)] = 1.0;
+                    }
+                    rhs[na] = f;
+                }
+                Drive::Deflection(d) => {
+                    for r in 0..na {
+                        rhs[r] += d;
+                    }
+                }
+            }
+            let x = a.lu().solve(&rhs).ok_or(CoreError::Singular {
+                harmonic: 0,
+                pivot: 0,
+                size: 0.0,
+            })?;
+            lambda.iter_mut().for_each(|l| *l = 0.0);
+            for (r, &k) in idx.iter().enumerate() {
+                lambda[k] = x[r];
+            }
+            let delta = match drive {
+                Drive::Load(_) => x[na],
+                Drive::Deflection(d) => d,
+            };
+            let gaps: Vec<f64> = (0..m)
+                .map(|k| {
+                    base[k] - delta
+                        + (0..m)
+                            .filter(|&l| lambda[l] != 0.0)
+                            .map(|l| self.c(k, l) * lambda[l])
+                            .sum::<f64>()
+                })
+                .collect();
+            let scale = self.max_deflection * 1e-12;
+            let next: Vec<bool> = (0..m)
+                .map(|k| {
+                    if active[k] {
+                        lambda[k] > 0.0
+                    } else {
+                        gaps[k] < -scale
+                    }
+                })
+                .collect();
+            if next == active {
+                if delta > self.max_deflection * 1.1 || self.touches_window_edge(&active) {
+                    return Err(CoreError::spec(
+                        "load",
+                        format!("the patch reaches the edge of the contact window built for deflections up to {:.4}: rebuild with a larger max_deflection", self.max_deflection),
+                    ));
+                }
+                let stiffness = self.patch_stiffness(&idx);
+                let increment = self.apply(&lambda)?;
+                let load = lambda.iter().sum();
+                return Ok(Contact {
+                    load,
+                    deflection: delta,
+                    loaded_radius: self.free_radius - delta,
+                    stiffness,
+                    forces: lambda,
+                    gaps,
+                    iterations: it,
+                    increment,
+                });
+            }
+            active = next;
+            if !active.iter().any(|a| *a) {
+                return Err(CoreError::spec(
+                    "load",
+                    "the active-set iteration lost contact with the road",
+                ));
+            }
+        }
+        Err(CoreError::Factorization(format!(
+            "contact: the active set did not settle in {MAX_ITERATIONS} iterations"
+        )))
+    }
+
+    /// True when a contact node lies on the outermost row or station of the window.
+    fn touches_window_edge(&self, active: &[bool]) -> bool {
+        let lo = self
+            .candidates
+            .iter()
+            .map(|c| c.x0)
+            .fold(f64::MAX, f64::min);
+        self.candidates
+            .iter()
+            .zip(active)
+            .any(|(c, a)| *a && (c.x0 - lo) < 1e-9 * self.free_radius)
+    }
+
+    /// `1^T C_AA^-1 1` for the active candidates `idx`.
+    fn patch_stiffness(&self, idx: &[usize]) -> f64 {
+        let na = idx.len();
+        let a = DMatrix::<f64>::from_fn(na, na, |r, c| self.c(idx[r], idx[c]));
+        let ones = DVector::<f64>::from_element(na, 1.0);
+        a.lu().solve(&ones).map(|x| x.sum()).unwrap_or(f64::NAN)
+    }
+
+    /// The road forces `lambda` as a load case on the prestressed system.
+    fn apply(&self, lambda: &[f64]) -> Result<Solution> {
+        let mesh = &self.system.mesh;
+        let nd = mesh.n_dof();
+        let mut grid = vec![0.0; mesh.grid.n_xi * nd];
+        for (c, &l) in self.candidates.iter().zip(lambda) {
+            if l == 0.0 {
+                continue;
+            }
+            add_road_force(&mut grid, mesh, c.i, c.j, l);
+        }
+        let mut f = Spectrum::zero(mesh.grid.n_xi, nd);
+        f.add_grid(&grid);
+        let q = self.system.solve(&f)?;
+        Ok(Solution::checked(&self.system, f, q))
+    }
+
+    /// Force and moment the tire exerts on the wheel, about the wheel centre, in our axes.
+    pub fn axle_wrench(&self, c: &Contact) -> Wrench {
+        let e = &c.increment.equilibrium;
+        Wrench {
+            force: [0, 1, 2].map(|k| -(e.start_bead.force[k] + e.end_bead.force[k])),
+            moment: [0, 1, 2].map(|k| -(e.start_bead.moment[k] + e.end_bead.moment[k])),
+        }
+    }
+}
+
+/// Adds a road force `lambda` (along -x) at node `i`, station `j`, to a grid load.
+fn add_road_force(grid: &mut [f64], mesh: &Mesh, i: usize, j: usize, lambda: f64) {
+    let nd = mesh.n_dof();
+    let xi = mesh.circ.xi(j);
+    // -x in the station's cylindrical frame.
+    let (fr, fx) = (-lambda * xi.cos(), lambda * xi.sin());
+    let node = &mesh.nodes[i];
+    let (t, n) = (node.tangent(), node.normal());
+    let base = j * nd;
+    grid[base + dof(i, 0)] += fr * t[0];
+    grid[base + dof(i, 1)] += fx;
+    grid[base + dof(i, 2)] += fr * n[0];
+}
+
+/// Membrane resultants of a solution at every half station (harmonic 0).
+fn half_station_resultants(system: &System, sol: &Solution) -> Vec<[f64; 3]> {
+    let mesh = &system.mesh;
+    let forms = &system.operator.forms;
+    let zero = vec![Complex64::default(); mesh.n_dof()];
+    let q0 = sol.displacements.harmonics.get(&0).unwrap_or(&zero);
+    let ev = |f: &crate::core::shell::form::Form| {
+        f.0.iter()
+            .filter(|t| t.1 == 0)
+            .map(|&(p, _, c)| q0[p].re * c)
+            .sum::<f64>()
+    };
+    (0..mesh.halves.len())
+        .map(|k| {
+            let abd = mesh.laminates[mesh.halves[k].laminate].abd();
+            let eps = forms.halves[k].membrane.clone().map(|f| ev(&f));
+            let kap = forms.mean_curvature(k).map(|f| ev(&f));
+            let e6 = [eps[0], eps[1], eps[2], kap[0], kap[1], kap[2]];
+            [0, 1, 2].map(|r| (0..6).map(|c| abd[r][c] * e6[c]).sum())
+        })
+        .collect()
+}
+
+/// Compliance of the candidates from unit radial and circumferential forces at
+/// station 0 of each candidate meridian node, rotated to every station.
+fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
+    let mesh = &system.mesh;
+    let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
+    let mut nodes: Vec<usize> = cand.iter().map(|c| c.i).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    // response[source node][direction] = grid of (U_r, v) at every node and station.
+    let mut response: Vec<[Vec<[f64; 2]>; 2]> = Vec::with_capacity(nodes.len());
+    for &src in &nodes {
+        let mut pair: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
+        for (dir, slot) in pair.iter_mut().enumerate() {
+            let mut f = vec![0.0; nd];
+            let node = &mesh.nodes[src];
+            if dir == 0 {
+                f[dof(src, 0)] = node.tangent()[0];
+                f[dof(src, 2)] = node.normal()[0];
+            } else {
+                f[dof(src, 1)] = 1.0;
+            }
+            // A unit force at station 0 only: every harmonic carries 1/n_xi of it.
+            let mut load = Spectrum::zero(n_xi, nd);
+            let h: Vec<Complex64> = f
+                .iter()
+                .map(|x| Complex64::new(x / n_xi as f64, 0.0))
+                .collect();
+            for n in 0..load.n_harmonics() {
+                load.harmonics.insert(n, h.clone());
+            }
+            let q = system.solve(&load)?.to_grid();
+            *slot = (0..n_xi * mesh.grid.n_phi)
+                .map(|k| {
+                    let (j, i) = (k / mesh.grid.n_phi, k % mesh.grid.n_phi);
+                    let nodei = &mesh.nodes[i];
+                    let b = j * nd;
+                    [
+                        q[b + dof(i, 0)] * nodei.tangent()[0]
+                            + q[b + dof(i, 2)] * nodei.normal()[0],
+                        q[b + dof(i, 1)],
+                    ]
+                })
+                .collect();
+        }
+        response.push(pair);
+    }
+    let n_phi = mesh.grid.n_phi;
+    let m = cand.len();
+    let mut c = vec![0.0; m * m];
+    for (l, s) in cand.iter().enumerate() {
+        let src = nodes.binary_search(&s.i).expect("candidate node is listed");
+        let xs = mesh.circ.xi(s.j);
+        let (cs, ss) = (xs.cos(), xs.sin());
+        for (k, t) in cand.iter().enumerate() {
+            let dj = (t.j + n_xi - s.j) % n_xi;
+            let rr = response[src][0][dj * n_phi + t.i];
+            let rx = response[src][1][dj * n_phi + t.i];
+            // Unit force along -x at the source: -cos e_r + sin e_xi in its frame.
+            let ur = -cs * rr[0] + ss * rx[0];
+            let v = -cs * rr[1] + ss * rx[1];
+            let xt = mesh.circ.xi(t.j);
+            let ux = ur * xt.cos() - v * xt.sin();
+            c[k * m + l] = -ux;
+        }
+    }
+    Ok(c)
+}
+
+/// A load-deflection curve at the system's pressure: one answer per load.
+pub fn load_deflection(rc: &RoadContact, loads: &[f64]) -> Result<Vec<Contact>> {
+    loads.iter().map(|&f| rc.solve(Drive::Load(f))).collect()
+}
+
+/// Vertical stiffness against pressure at a fixed load: (pressure, stiffness,
+/// deflection) per pressure. Each pressure needs its own prestressed factorization.
+pub fn stiffness_vs_pressure(
+    tire: &Tire,
+    grid: Grid,
+    route: Route,
+    pressures: &[f64],
+    load: f64,
+    tread_offset: f64,
+    max_deflection: f64,
+    progress: &mut dyn Progress,
+) -> Result<Vec<(f64, f64, f64)>> {
+    pressures
+        .iter()
+        .map(|&p| {
+            let rc =
+                RoadContact::build(tire, grid, route, p, tread_offset, max_deflection, progress)?;
+            let c = rc.solve(Drive::Load(load))?;
+            Ok((p, c.stiffness, c.deflection))
+        })
+        .collect()
+}

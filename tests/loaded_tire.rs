@@ -1,0 +1,183 @@
+//! The loaded tire on a flat road: force balance, patch symmetry, pressure
+//! stiffening, convergence, unilateral contact.
+
+mod common;
+
+use carcass::core::contact::{load_deflection, stiffness_vs_pressure, Drive, RoadContact};
+use carcass::core::grid::{Grid, Route};
+use carcass::core::progress::Silent;
+use carcass::core::tire::Tire;
+use common::*;
+
+/// A torus section (one arc, mirror-symmetric about the crown to round-off) with an
+/// orthotropic laminate free of bending-stretching coupling (B = 0, no 16/26 terms).
+fn symmetric_tire() -> Tire {
+    let z0 = (4.5f64 * 4.5 - 2.0 * 2.0).sqrt();
+    tire(&format!(
+        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[9.5,{m}],"segments":[{{"arc":{{"center":[11.5,0],"to":[9.5,{z0}],"direction":"ccw"}}}}]}}}},
+        "laminate":[{{"from":0,"to":1,"abd":[[20400,4036,0,0,0,0],[4036,9351,0,0,0,0],[0,0,3854,0,0,0],[0,0,0,11.1,2.4,0],[0,0,0,2.4,51.9,0],[0,0,0,0,0,21.4]]}}],
+        "supports":{{"start":"hinged","end":"hinged"}}}}"#,
+        m = -z0
+    ))
+}
+
+fn build(tire: &Tire, n_phi: usize, n_xi: usize, p: f64, max_deflection: f64) -> RoadContact {
+    RoadContact::build(
+        tire,
+        Grid::new(n_phi, n_xi, "g").unwrap(),
+        Route::Fourier,
+        p,
+        0.0,
+        max_deflection,
+        &mut Silent,
+    )
+    .unwrap()
+}
+
+/// Global equilibrium of the loaded tire: the force the tire passes to the axle
+/// (minus the bead reactions) equals the road's contact force within 1e-9 relative,
+/// and the increment passes the residual and equilibrium checks.
+#[test]
+fn axle_force_balances_the_contact_force() {
+    let rc = build(&brewer(), 31, 90, 95.0, 1.2);
+    for d in [0.3, 1.0] {
+        let c = rc.solve(Drive::Deflection(d)).unwrap();
+        assert!(
+            c.increment.residual < 1e-8 && c.increment.equilibrium.error < 1e-6,
+            "{:e} {:e}",
+            c.increment.residual,
+            c.increment.equilibrium.error
+        );
+        let axle = rc.axle_wrench(&c);
+        // The road pushes the tire along -x (toward the axle); the tire passes it on.
+        assert!(
+            (axle.force[0] + c.load).abs() <= 1e-9 * c.load,
+            "axle {:?} vs load {}",
+            axle.force,
+            c.load
+        );
+        assert!(
+            axle.force[1].abs() <= 1e-9 * c.load && axle.force[2].abs() <= 1e-6 * c.load,
+            "{:?}",
+            axle.force
+        );
+    }
+}
+
+/// Unilateral contact: road forces are non-negative, zero where a gap is open, and no
+/// node of the loaded tire (candidate or not, from the solved displacements
+/// themselves) passes through the road.
+#[test]
+fn contact_is_unilateral_and_nothing_penetrates() {
+    let tire = brewer();
+    let rc = build(&tire, 31, 90, 95.0, 1.2);
+    let c = rc.solve(Drive::Load(2000.0)).unwrap();
+    let tol = 1e-9 * rc.free_radius;
+    for (f, g) in c.forces.iter().zip(&c.gaps) {
+        assert!(*f >= 0.0, "negative contact force {f}");
+        assert!(*g >= -tol, "penetration {g}");
+        assert!(*f == 0.0 || g.abs() <= tol, "force {f} with open gap {g}");
+    }
+    assert!(c.forces.iter().filter(|f| **f > 0.0).count() >= 3);
+    // Every node of the whole tire, inflated plus increment.
+    let mesh = &rc.system.mesh;
+    let road = rc.free_radius - c.deflection;
+    let inc = c.increment.clone().with_fields(&rc.system);
+    for j in 0..mesh.grid.n_xi {
+        let xi = mesh.circ.xi(j);
+        let (ur0, v0) = (
+            rc.inflation.profile("u_r", xi),
+            rc.inflation.profile("v", xi),
+        );
+        let (ur1, v1) = (inc.profile("u_r", xi), inc.profile("v", xi));
+        for i in 0..mesh.grid.n_phi {
+            let x = (mesh.nodes[i].r + ur0[i] + ur1[i]) * xi.cos() - (v0[i] + v1[i]) * xi.sin();
+            assert!(
+                x <= road + 1e-9 * road,
+                "node ({i}, {j}) at x = {x} beyond the road at {road}"
+            );
+        }
+    }
+}
+
+/// For a laminate without coupling on a mirror-symmetric section the patch is
+/// symmetric about the crown plane and about the contact meridian (xi = 0).
+#[test]
+fn patch_is_symmetric_about_the_crown() {
+    let rc = build(&symmetric_tire(), 31, 90, 95.0, 1.2);
+    let c = rc.solve(Drive::Load(3000.0)).unwrap();
+    let (n_phi, n_xi) = (rc.system.mesh.grid.n_phi, rc.system.mesh.grid.n_xi);
+    let force = |i: usize, j: usize| {
+        rc.candidates
+            .iter()
+            .position(|k| k.i == i && k.j == j)
+            .map(|k| c.forces[k])
+            .unwrap_or(0.0)
+    };
+    let peak = c.forces.iter().cloned().fold(0.0, f64::max);
+    for k in &rc.candidates {
+        let f = force(k.i, k.j);
+        let mirror_meridian = force(n_phi - 1 - k.i, k.j);
+        let mirror_xi = force(k.i, (n_xi - k.j) % n_xi);
+        assert!(
+            (f - mirror_meridian).abs() <= 1e-6 * peak,
+            "({}, {}): {f} vs {mirror_meridian}",
+            k.i,
+            k.j
+        );
+        assert!(
+            (f - mirror_xi).abs() <= 1e-6 * peak,
+            "({}, {}): {f} vs {mirror_xi}",
+            k.i,
+            k.j
+        );
+    }
+}
+
+/// Vertical stiffness rises with inflation pressure (physics brief, "Beyond the
+/// paper"): at a fixed 2000 lbf load, 50 < 95 < 150 psi give strictly rising stiffness
+/// and falling deflection. A model linear about the unloaded shape would give the
+/// same stiffness at every pressure.
+#[test]
+fn vertical_stiffness_rises_with_pressure() {
+    let curve = stiffness_vs_pressure(
+        &brewer(),
+        Grid::new(31, 90, "g").unwrap(),
+        Route::Fourier,
+        &[50.0, 95.0, 150.0],
+        2000.0,
+        0.0,
+        1.5,
+        &mut Silent,
+    )
+    .unwrap();
+    for w in curve.windows(2) {
+        assert!(w[1].1 > w[0].1 * 1.05, "stiffness {:?}", curve);
+        assert!(w[1].2 < w[0].2, "deflection {:?}", curve);
+    }
+}
+
+/// The load-deflection curve converges under grid refinement: at 1000, 2000 and 4000
+/// lbf the largest change of deflection from 61x180 to 121x360 is under half the
+/// change from 31x90 to 61x180 (each grid halves both spacings).
+#[test]
+fn load_deflection_curve_converges_under_refinement() {
+    let tire = brewer();
+    let loads = [1000.0, 2000.0, 4000.0];
+    let curve = |n_phi: usize, n_xi: usize| -> Vec<f64> {
+        load_deflection(&build(&tire, n_phi, n_xi, 95.0, 1.6), &loads)
+            .unwrap()
+            .iter()
+            .map(|c| c.deflection)
+            .collect()
+    };
+    let (a, b, c) = (curve(31, 90), curve(61, 180), curve(121, 360));
+    let change = |x: &[f64], y: &[f64]| max_abs(x.iter().zip(y).map(|(p, q)| p - q));
+    let (d1, d2) = (change(&a, &b), change(&b, &c));
+    assert!(
+        d2 < 0.5 * d1,
+        "changes {d1:e} then {d2:e}: {a:?} {b:?} {c:?}"
+    );
+    // Monotone: more load, more deflection.
+    assert!(c.windows(2).all(|w| w[1] > w[0]));
+}
