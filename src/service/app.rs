@@ -34,7 +34,9 @@ use std::time::{Duration, Instant};
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 use tower::ServiceBuilder;
-use tower_http::request_id::{MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
+use tower_http::request_id::{
+    MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
+};
 use tower_http::trace::{DefaultOnFailure, DefaultOnResponse, TraceLayer};
 use tracing::Level;
 
@@ -54,14 +56,19 @@ struct RequestIds {
 impl RequestIds {
     fn new() -> Self {
         use std::hash::{BuildHasher, RandomState};
-        Self { prefix: RandomState::new().hash_one(std::process::id()) as u32, next: Arc::new(AtomicU64::new(1)) }
+        Self {
+            prefix: RandomState::new().hash_one(std::process::id()) as u32,
+            next: Arc::new(AtomicU64::new(1)),
+        }
     }
 }
 
 impl MakeRequestId for RequestIds {
     fn make_request_id<B>(&mut self, _: &axum::http::Request<B>) -> Option<RequestId> {
         let n = self.next.fetch_add(1, Ordering::Relaxed);
-        HeaderValue::from_str(&format!("{:08x}-{n:06}", self.prefix)).ok().map(RequestId::new)
+        HeaderValue::from_str(&format!("{:08x}-{n:06}", self.prefix))
+            .ok()
+            .map(RequestId::new)
     }
 }
 
@@ -71,7 +78,12 @@ async fn observe(State(state): State<AppState>, req: Request, next: Next) -> Res
     let route = req.extensions().get::<MatchedPath>().cloned();
     let response = next.run(req).await;
     let route = route.as_ref().map_or("unmatched", MatchedPath::as_str);
-    state.metrics.http(method.as_str(), route, response.status().as_u16(), start.elapsed().as_secs_f64());
+    state.metrics.http(
+        method.as_str(),
+        route,
+        response.status().as_u16(),
+        start.elapsed().as_secs_f64(),
+    );
     response
 }
 
@@ -97,8 +109,15 @@ async fn method_not_allowed() -> ApiError {
 /// Every route of the API, with its middleware.
 pub fn router(state: AppState) -> Router {
     let request_span = |req: &axum::http::Request<axum::body::Body>| {
-        let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
-        let route = req.extensions().get::<MatchedPath>().map_or("unmatched", MatchedPath::as_str);
+        let id = req
+            .headers()
+            .get("x-request-id")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("-");
+        let route = req
+            .extensions()
+            .get::<MatchedPath>()
+            .map_or("unmatched", MatchedPath::as_str);
         tracing::info_span!("request", id, method = %req.method(), route, uri = %req.uri())
     };
     let layers = ServiceBuilder::new()
@@ -106,7 +125,11 @@ pub fn router(state: AppState) -> Router {
         .layer(
             TraceLayer::new_for_http()
                 .make_span_with(request_span)
-                .on_response(DefaultOnResponse::new().level(Level::DEBUG).latency_unit(tower_http::LatencyUnit::Micros))
+                .on_response(
+                    DefaultOnResponse::new()
+                        .level(Level::DEBUG)
+                        .latency_unit(tower_http::LatencyUnit::Micros),
+                )
                 .on_failure(DefaultOnFailure::new().level(Level::WARN)),
         )
         .layer(PropagateRequestIdLayer::x_request_id())
@@ -115,7 +138,10 @@ pub fn router(state: AppState) -> Router {
     Router::new()
         .route("/v1/tires", post(tires::create).get(tires::list))
         .route("/v1/tires/{id}", get(tires::get).delete(tires::delete))
-        .route("/v1/tires/{id}/inflation", get(inflation::inflate_query).post(inflation::inflate_body))
+        .route(
+            "/v1/tires/{id}/inflation",
+            get(inflation::inflate_query).post(inflation::inflate_body),
+        )
         .route("/v1/tires/{id}/axle-force", post(inflation::axle_force))
         .route("/v1/tires/{id}/plots", get(inflation::plots))
         .route("/v1/tires/{id}/plots/{file}", get(inflation::plot))
@@ -147,12 +173,23 @@ impl Application {
         let store = Arc::new(SqliteStore::open(&settings.data_dir)?);
         let recovered = store.recover(MAX_ATTEMPTS).await?;
         if recovered != Default::default() {
-            tracing::info!(requeued = recovered.requeued, failed = recovered.failed, cancelled = recovered.cancelled, "recovered jobs left running");
+            tracing::info!(
+                requeued = recovered.requeued,
+                failed = recovered.failed,
+                cancelled = recovered.cancelled,
+                "recovered jobs left running"
+            );
         }
-        let listener = TcpListener::bind(settings.bind).await.with_context(|| format!("cannot listen on {}", settings.bind))?;
+        let listener = TcpListener::bind(settings.bind)
+            .await
+            .with_context(|| format!("cannot listen on {}", settings.bind))?;
         let addr = listener.local_addr()?;
         let state = AppState::new(settings, store.clone(), store).await?;
-        Ok(Self { listener, addr, state })
+        Ok(Self {
+            listener,
+            addr,
+            state,
+        })
     }
 
     pub fn local_addr(&self) -> SocketAddr {
@@ -164,7 +201,10 @@ impl Application {
     }
 
     /// Serves until `shutdown` completes, then shuts down gracefully.
-    pub async fn run_until(self, shutdown: impl Future<Output = ()> + Send + 'static) -> anyhow::Result<()> {
+    pub async fn run_until(
+        self,
+        shutdown: impl Future<Output = ()> + Send + 'static,
+    ) -> anyhow::Result<()> {
         let state = self.state;
         let (stop_tx, stop_rx) = watch::channel(false);
         let workers = state.runner.start(state.settings.workers, stop_rx.clone());
@@ -183,7 +223,9 @@ impl Application {
                 let _ = stop_tx.send(true);
             }
         };
-        axum::serve(listener, router(state.clone())).with_graceful_shutdown(on_signal).await?;
+        axum::serve(listener, router(state.clone()))
+            .with_graceful_shutdown(on_signal)
+            .await?;
         let all = join_all(workers);
         if tokio::time::timeout(JOB_STOP_GRACE, all).await.is_err() {
             tracing::warn!("a job did not stop in time; it is requeued at the next start");
@@ -254,12 +296,20 @@ pub async fn shutdown_signal() {
 }
 
 fn init_logging(format: LogFormat) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
     // A second initialisation (tests calling `run` twice) keeps the first subscriber.
     let _ = match format {
         LogFormat::Text => builder.try_init(),
-        LogFormat::Json => builder.json().with_current_span(true).with_span_list(true).flatten_event(true).try_init(),
+        LogFormat::Json => builder
+            .json()
+            .with_current_span(true)
+            .with_span_list(true)
+            .flatten_event(true)
+            .try_init(),
     };
 }
 
@@ -267,7 +317,10 @@ fn init_logging(format: LogFormat) {
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
     init_logging(args.log_format);
     let settings = Settings::from(&args);
-    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("carcass").build()?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("carcass")
+        .build()?;
     let result = runtime.block_on(async {
         let app = Application::build(settings).await?;
         app.run_until(shutdown_signal()).await

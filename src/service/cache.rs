@@ -37,7 +37,11 @@ struct ByteLru<K, V> {
 
 impl<K: Hash + Eq, V: Clone> ByteLru<K, V> {
     fn new(budget: usize) -> Self {
-        Self { map: LinkedHashMap::new(), bytes: 0, budget }
+        Self {
+            map: LinkedHashMap::new(),
+            bytes: 0,
+            budget,
+        }
     }
 
     fn get(&mut self, key: &K) -> Option<V> {
@@ -55,7 +59,9 @@ impl<K: Hash + Eq, V: Clone> ByteLru<K, V> {
         }
         let mut evicted = 0;
         while self.bytes + size > self.budget {
-            let Some((_, (_, s))) = self.map.pop_front() else { break };
+            let Some((_, (_, s))) = self.map.pop_front() else {
+                break;
+            };
             self.bytes -= s;
             evicted += 1;
         }
@@ -127,7 +133,13 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 impl SystemCache {
     pub fn new(budget: u64, metrics: Arc<Metrics>) -> Self {
         let budget = usize::try_from(budget).unwrap_or(usize::MAX);
-        Self { inner: Mutex::new(Systems { ready: ByteLru::new(budget), building: HashMap::new() }), metrics }
+        Self {
+            inner: Mutex::new(Systems {
+                ready: ByteLru::new(budget),
+                building: HashMap::new(),
+            }),
+            metrics,
+        }
     }
 
     /// The cached system for `key`, if any, without building one.
@@ -137,7 +149,11 @@ impl SystemCache {
 
     /// The system for `key`: from the cache, from a build already under way, or from
     /// a new build by `build`, run in a task of its own.
-    pub async fn get_or_build<F, Fut>(self: &Arc<Self>, key: SystemKey, build: F) -> Result<(Arc<System>, Lookup), ApiError>
+    pub async fn get_or_build<F, Fut>(
+        self: &Arc<Self>,
+        key: SystemKey,
+        build: F,
+    ) -> Result<(Arc<System>, Lookup), ApiError>
     where
         F: FnOnce() -> Fut,
         Fut: Future<Output = Result<System, ApiError>> + Send + 'static,
@@ -176,7 +192,9 @@ impl SystemCache {
         let outcome = rx.wait_for(Option::is_some).await.map(|v| v.clone());
         match outcome {
             Ok(Some(result)) => result.map(|s| (s, lookup)),
-            _ => Err(ApiError::internal("a factorization task ended without an answer")),
+            _ => Err(ApiError::internal(
+                "a factorization task ended without an answer",
+            )),
         }
     }
 
@@ -187,7 +205,11 @@ impl SystemCache {
             let bytes = system.bytes();
             match inner.ready.insert(key, Arc::clone(system), bytes) {
                 Some(evicted) => self.metrics.cache_evictions.increment(evicted as u64),
-                None => tracing::warn!(bytes, budget = inner.ready.budget, "factorization is over the cache budget by itself; not cached"),
+                None => tracing::warn!(
+                    bytes,
+                    budget = inner.ready.budget,
+                    "factorization is over the cache budget by itself; not cached"
+                ),
             }
             self.metrics.cache_bytes.set(inner.ready.bytes as f64);
             self.metrics.cache_entries.set(inner.ready.map.len() as f64);
@@ -220,7 +242,11 @@ impl ReportKey {
             Detail::Profile => 1,
             Detail::Full => 2,
         };
-        Self { system, pressure_bits: (pressure + 0.0).to_bits(), detail }
+        Self {
+            system,
+            pressure_bits: (pressure + 0.0).to_bits(),
+            detail,
+        }
     }
 }
 
@@ -231,7 +257,10 @@ pub struct ReportCache {
 
 impl ReportCache {
     pub fn new(budget: u64, metrics: Arc<Metrics>) -> Self {
-        Self { inner: Mutex::new(ByteLru::new(usize::try_from(budget).unwrap_or(usize::MAX))), metrics }
+        Self {
+            inner: Mutex::new(ByteLru::new(usize::try_from(budget).unwrap_or(usize::MAX))),
+            metrics,
+        }
     }
 
     pub fn get(&self, key: &ReportKey) -> Option<Bytes> {
@@ -270,10 +299,21 @@ mod tests {
         assert_eq!(lru.insert("a", 1, 4), Some(0));
         assert_eq!(lru.insert("b", 2, 4), Some(0));
         assert_eq!(lru.get(&"a"), Some(1));
-        assert_eq!(lru.insert("c", 3, 4), Some(1), "b, the least recently used, goes");
-        assert_eq!((lru.get(&"b"), lru.get(&"a"), lru.get(&"c")), (None, Some(1), Some(3)));
+        assert_eq!(
+            lru.insert("c", 3, 4),
+            Some(1),
+            "b, the least recently used, goes"
+        );
+        assert_eq!(
+            (lru.get(&"b"), lru.get(&"a"), lru.get(&"c")),
+            (None, Some(1), Some(3))
+        );
         assert_eq!(lru.insert("big", 4, 11), None, "over the budget by itself");
-        assert_eq!(lru.insert("a", 5, 6), Some(0), "replacing frees the old size first");
+        assert_eq!(
+            lru.insert("a", 5, 6),
+            Some(0),
+            "replacing frees the old size first"
+        );
         assert_eq!(lru.bytes, 10);
         lru.retain(|k| *k != "a");
         assert_eq!((lru.bytes, lru.get(&"a")), (4, None));

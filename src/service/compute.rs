@@ -39,7 +39,12 @@ impl Drop for Admission<'_> {
 
 impl Compute {
     pub fn new(concurrency: usize, backlog: usize, metrics: Arc<Metrics>) -> Self {
-        Self { permits: Arc::new(Semaphore::new(concurrency)), admitted: AtomicUsize::new(0), limit: concurrency + backlog, metrics }
+        Self {
+            permits: Arc::new(Semaphore::new(concurrency)),
+            admitted: AtomicUsize::new(0),
+            limit: concurrency + backlog,
+            metrics,
+        }
     }
 
     /// Admits a request to the solver path, or refuses it with 503 when the slots and
@@ -56,8 +61,16 @@ impl Compute {
     }
 
     /// Runs `work` on the blocking pool once a slot is free, in the current span.
-    pub async fn run<T: Send + 'static>(&self, work: impl FnOnce() -> T + Send + 'static) -> Result<T, ApiError> {
-        let permit = self.permits.clone().acquire_owned().await.map_err(ApiError::internal)?;
+    pub async fn run<T: Send + 'static>(
+        &self,
+        work: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let permit = self
+            .permits
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(ApiError::internal)?;
         let span = tracing::Span::current();
         tokio::task::spawn_blocking(move || {
             let _permit = permit;

@@ -40,14 +40,20 @@ impl FromStr for Span {
         let s = s.trim();
         let split = s.find(|c: char| !c.is_ascii_digit()).unwrap_or(s.len());
         let (digits, unit) = s.split_at(split);
-        let n: u64 = digits.parse().map_err(|_| format!("'{s}' is not a duration such as 500ms, 30s, 15m, 24h or 7d"))?;
+        let n: u64 = digits
+            .parse()
+            .map_err(|_| format!("'{s}' is not a duration such as 500ms, 30s, 15m, 24h or 7d"))?;
         let per_unit_ms = match unit {
             "ms" => 1,
             "" | "s" => 1_000,
             "m" => 60_000,
             "h" => 3_600_000,
             "d" => 86_400_000,
-            _ => return Err(format!("'{s}': unknown unit '{unit}' (use ms, s, m, h or d)")),
+            _ => {
+                return Err(format!(
+                    "'{s}': unknown unit '{unit}' (use ms, s, m, h or d)"
+                ))
+            }
         };
         Ok(Span(Duration::from_millis(n.saturating_mul(per_unit_ms))))
     }
@@ -56,7 +62,12 @@ impl FromStr for Span {
 impl fmt::Display for Span {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let ms = self.0.as_millis();
-        for (unit, size) in [("d", 86_400_000), ("h", 3_600_000), ("m", 60_000), ("s", 1_000)] {
+        for (unit, size) in [
+            ("d", 86_400_000),
+            ("h", 3_600_000),
+            ("m", 60_000),
+            ("s", 1_000),
+        ] {
             if ms >= size && ms % size == 0 {
                 return write!(f, "{}{unit}", ms / size);
             }
@@ -137,7 +148,9 @@ pub struct Settings {
 }
 
 fn cores() -> usize {
-    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
 }
 
 impl Default for Settings {
@@ -185,7 +198,14 @@ mod tests {
 
     #[test]
     fn spans_parse_and_print_back() {
-        for (text, ms) in [("500ms", 500), ("30s", 30_000), ("45", 45_000), ("15m", 900_000), ("24h", 86_400_000), ("7d", 604_800_000)] {
+        for (text, ms) in [
+            ("500ms", 500),
+            ("30s", 30_000),
+            ("45", 45_000),
+            ("15m", 900_000),
+            ("24h", 86_400_000),
+            ("7d", 604_800_000),
+        ] {
             let span: Span = text.parse().unwrap();
             assert_eq!(span.0, Duration::from_millis(ms), "{text}");
             let again: Span = span.to_string().parse().unwrap();

@@ -45,8 +45,20 @@ pub struct ApiError {
 }
 
 impl ApiError {
-    fn new(status: StatusCode, slug: &'static str, title: &'static str, detail: impl Into<String>) -> Self {
-        Self { status, slug, title, detail: detail.into(), field: None, retry_after_s: None }
+    fn new(
+        status: StatusCode,
+        slug: &'static str,
+        title: &'static str,
+        detail: impl Into<String>,
+    ) -> Self {
+        Self {
+            status,
+            slug,
+            title,
+            detail: detail.into(),
+            field: None,
+            retry_after_s: None,
+        }
     }
 
     fn at(mut self, field: impl Into<String>) -> Self {
@@ -57,22 +69,45 @@ impl ApiError {
 
     /// The body is not JSON at all (a syntax error or an empty body).
     pub fn malformed_json(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::BAD_REQUEST, "malformed-json", "Malformed JSON", detail)
+        Self::new(
+            StatusCode::BAD_REQUEST,
+            "malformed-json",
+            "Malformed JSON",
+            detail,
+        )
     }
 
     /// JSON of the wrong shape: an unknown field, a missing one, a wrong type.
     pub fn invalid_body(field: impl Into<String>, detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid-body", "Invalid request body", detail).at(field)
+        Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-body",
+            "Invalid request body",
+            detail,
+        )
+        .at(field)
     }
 
     /// A query parameter that does not parse or is out of range.
     pub fn invalid_query(field: impl Into<String>, detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid-query", "Invalid query parameter", detail).at(field)
+        Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-query",
+            "Invalid query parameter",
+            detail,
+        )
+        .at(field)
     }
 
     /// A well-formed value that the physics rejects (the spec's own checks).
     pub fn invalid_spec(field: impl Into<String>, detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid-spec", "Invalid tire spec", detail).at(field)
+        Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-spec",
+            "Invalid tire spec",
+            detail,
+        )
+        .at(field)
     }
 
     pub fn not_found(detail: impl Into<String>) -> Self {
@@ -80,15 +115,30 @@ impl ApiError {
     }
 
     pub fn method_not_allowed() -> Self {
-        Self::new(StatusCode::METHOD_NOT_ALLOWED, "method-not-allowed", "Method not allowed", "this resource does not answer that method")
+        Self::new(
+            StatusCode::METHOD_NOT_ALLOWED,
+            "method-not-allowed",
+            "Method not allowed",
+            "this resource does not answer that method",
+        )
     }
 
     pub fn conflict(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::CONFLICT, "conflict", "Conflict with the resource's state", detail)
+        Self::new(
+            StatusCode::CONFLICT,
+            "conflict",
+            "Conflict with the resource's state",
+            detail,
+        )
     }
 
     pub fn body_too_large(limit: usize) -> Self {
-        Self::new(StatusCode::PAYLOAD_TOO_LARGE, "body-too-large", "Request body too large", format!("the request body is over the limit of {limit} bytes"))
+        Self::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "body-too-large",
+            "Request body too large",
+            format!("the request body is over the limit of {limit} bytes"),
+        )
     }
 
     pub fn unsupported_media_type(got: &str) -> Self {
@@ -102,7 +152,12 @@ impl ApiError {
 
     /// Too many requests are waiting for a solver slot.
     pub fn overloaded(retry_after_s: u64) -> Self {
-        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, "overloaded", "Service overloaded", "every solver slot is busy and the backlog is full; retry later");
+        let mut e = Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "overloaded",
+            "Service overloaded",
+            "every solver slot is busy and the backlog is full; retry later",
+        );
         e.retry_after_s = Some(retry_after_s);
         e
     }
@@ -120,14 +175,24 @@ impl ApiError {
     }
 
     pub fn shutting_down() -> Self {
-        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, "shutting-down", "Service shutting down", "the service is shutting down; retry on another instance or after the restart");
+        let mut e = Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "shutting-down",
+            "Service shutting down",
+            "the service is shutting down; retry on another instance or after the restart",
+        );
         e.retry_after_s = Some(1);
         e
     }
 
     /// Readiness failed: the store does not answer.
     pub fn not_ready(detail: impl Into<String>) -> Self {
-        let mut e = Self::new(StatusCode::SERVICE_UNAVAILABLE, "not-ready", "Not ready", detail);
+        let mut e = Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "not-ready",
+            "Not ready",
+            detail,
+        );
         e.retry_after_s = Some(1);
         e
     }
@@ -145,19 +210,33 @@ impl ApiError {
     }
 
     pub fn not_implemented(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::NOT_IMPLEMENTED, "not-implemented", "Not implemented yet", detail)
+        Self::new(
+            StatusCode::NOT_IMPLEMENTED,
+            "not-implemented",
+            "Not implemented yet",
+            detail,
+        )
     }
 
     /// A failure of ours: logs `cause` and answers a generic 500.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(cause = %cause, "internal error");
-        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "Internal error", "the service failed to answer; the cause is logged under this request's x-request-id")
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "Internal error",
+            "the service failed to answer; the cause is logged under this request's x-request-id",
+        )
     }
 
     /// Prefixes the field path, for a value nested in a larger body (a job's `spec`).
     pub fn within(mut self, prefix: &str) -> Self {
         if let Some(f) = &self.field {
-            self.field = Some(if f.starts_with('[') { format!("{prefix}{f}") } else { format!("{prefix}.{f}") });
+            self.field = Some(if f.starts_with('[') {
+                format!("{prefix}{f}")
+            } else {
+                format!("{prefix}.{f}")
+            });
         }
         self
     }
@@ -178,9 +257,26 @@ impl From<CoreError> for ApiError {
         let detail = e.to_string();
         match e {
             CoreError::InvalidSpec { field, message } => Self::invalid_spec(field, message),
-            CoreError::GridTooLarge { .. } => Self::new(StatusCode::UNPROCESSABLE_ENTITY, "grid-too-large", "Grid too large", detail).at("grid"),
-            CoreError::Unrestrained { .. } => Self::new(StatusCode::UNPROCESSABLE_ENTITY, "unrestrained", "Unrestrained rigid motion", detail).at("supports"),
-            CoreError::Singular { .. } => Self::new(StatusCode::UNPROCESSABLE_ENTITY, "singular", "Singular stiffness", detail),
+            CoreError::GridTooLarge { .. } => Self::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "grid-too-large",
+                "Grid too large",
+                detail,
+            )
+            .at("grid"),
+            CoreError::Unrestrained { .. } => Self::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "unrestrained",
+                "Unrestrained rigid motion",
+                detail,
+            )
+            .at("supports"),
+            CoreError::Singular { .. } => Self::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "singular",
+                "Singular stiffness",
+                detail,
+            ),
             CoreError::Factorization(_) | CoreError::Cancelled { .. } => Self::internal(detail),
         }
     }
@@ -189,9 +285,16 @@ impl From<CoreError> for ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let body = serde_json::to_vec(&self.problem()).expect("a problem always serialises");
-        let mut response = (self.status, [(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON))], body).into_response();
+        let mut response = (
+            self.status,
+            [(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON))],
+            body,
+        )
+            .into_response();
         if let Some(s) = self.retry_after_s {
-            response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(s));
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
         response
     }
@@ -203,10 +306,21 @@ mod tests {
 
     #[test]
     fn core_errors_keep_their_field_and_internal_ones_hide_the_cause() {
-        let e: ApiError = CoreError::spec("laminate[0].abd", "ABD must be positive definite").into();
+        let e: ApiError =
+            CoreError::spec("laminate[0].abd", "ABD must be positive definite").into();
         let p = e.problem();
-        assert_eq!((p.status, p.field.as_deref(), p.kind.as_str()), (422, Some("laminate[0].abd"), "urn:carcass:problem:invalid-spec"));
-        assert_eq!(e.within("spec").problem().field.as_deref(), Some("spec.laminate[0].abd"));
+        assert_eq!(
+            (p.status, p.field.as_deref(), p.kind.as_str()),
+            (
+                422,
+                Some("laminate[0].abd"),
+                "urn:carcass:problem:invalid-spec"
+            )
+        );
+        assert_eq!(
+            e.within("spec").problem().field.as_deref(),
+            Some("spec.laminate[0].abd")
+        );
         let e: ApiError = CoreError::Factorization("pivot 17 of faer".into()).into();
         assert_eq!(e.status, StatusCode::INTERNAL_SERVER_ERROR);
         assert!(!e.problem().detail.contains("faer"));

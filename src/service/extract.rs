@@ -21,8 +21,15 @@ use serde::de::DeserializeOwned;
 pub struct Body<T>(pub T);
 
 fn media_type_is_accepted(content_type: &str) -> bool {
-    let media = content_type.split(';').next().unwrap_or("").trim().to_ascii_lowercase();
-    media == "application/json" || media.ends_with("+json") || media == "application/x-www-form-urlencoded"
+    let media = content_type
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    media == "application/json"
+        || media.ends_with("+json")
+        || media == "application/x-www-form-urlencoded"
 }
 
 /// Parses JSON, telling a syntax error (400) from a shape error (422).
@@ -47,17 +54,24 @@ impl<T: DeserializeOwned> FromRequest<AppState> for Body<T> {
                 return Err(ApiError::unsupported_media_type(ct));
             }
         }
-        let declared = req.headers().get(CONTENT_LENGTH).and_then(|v| v.to_str().ok()).and_then(|v| v.parse::<usize>().ok());
+        let declared = req
+            .headers()
+            .get(CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.parse::<usize>().ok());
         if declared.is_some_and(|n| n > limit) {
             return Err(ApiError::body_too_large(limit));
         }
-        let bytes = Limited::new(req.into_body(), limit).collect().await.map_err(|e| {
-            if e.downcast_ref::<LengthLimitError>().is_some() {
-                ApiError::body_too_large(limit)
-            } else {
-                ApiError::malformed_json(format!("the body could not be read: {e}"))
-            }
-        })?;
+        let bytes = Limited::new(req.into_body(), limit)
+            .collect()
+            .await
+            .map_err(|e| {
+                if e.downcast_ref::<LengthLimitError>().is_some() {
+                    ApiError::body_too_large(limit)
+                } else {
+                    ApiError::malformed_json(format!("the body could not be read: {e}"))
+                }
+            })?;
         parse_body(&bytes.to_bytes()).map(Body)
     }
 }
@@ -71,11 +85,20 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
     async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, ApiError> {
         let query = parts.uri.query().unwrap_or("");
         let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
-        serde_path_to_error::deserialize(de).map(Query).map_err(|e| {
-            let field = e.path().to_string();
-            let message = e.into_inner().to_string();
-            ApiError::invalid_query(field.clone(), if field == "." { message } else { format!("query parameter {field}: {message}") })
-        })
+        serde_path_to_error::deserialize(de)
+            .map(Query)
+            .map_err(|e| {
+                let field = e.path().to_string();
+                let message = e.into_inner().to_string();
+                ApiError::invalid_query(
+                    field.clone(),
+                    if field == "." {
+                        message
+                    } else {
+                        format!("query parameter {field}: {message}")
+                    },
+                )
+            })
     }
 }
 
@@ -109,9 +132,16 @@ mod tests {
         let e = parse_body::<Shape>(b"{\"pressure\": ").unwrap_err();
         assert_eq!(e.status.as_u16(), 400);
         let e = parse_body::<Shape>(b"{\"pressure\": \"high\"}").unwrap_err();
-        assert_eq!((e.status.as_u16(), e.problem().field.as_deref()), (422, Some("pressure")));
+        assert_eq!(
+            (e.status.as_u16(), e.problem().field.as_deref()),
+            (422, Some("pressure"))
+        );
         let e = parse_body::<Shape>(b"{\"pressure\": 1e999}").unwrap_err();
-        assert_eq!((e.status.as_u16(), e.problem().field.as_deref()), (422, Some("pressure")), "an out-of-range number is a shape error");
+        assert_eq!(
+            (e.status.as_u16(), e.problem().field.as_deref()),
+            (422, Some("pressure")),
+            "an out-of-range number is a shape error"
+        );
         assert!(media_type_is_accepted("application/json; charset=utf-8"));
         assert!(media_type_is_accepted("application/merge-patch+json"));
         assert!(!media_type_is_accepted("text/plain"));

@@ -36,7 +36,14 @@ const HEALTHY: &[u8] = br#"{"status":"ok"}"#;
 /// Liveness: the process answers.
 #[utoipa::path(get, path = "/healthz", tag = "operations", responses((status = 200, body = Health)))]
 pub async fn healthz() -> Response {
-    ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], Body::from(HEALTHY)).into_response()
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        Body::from(HEALTHY),
+    )
+        .into_response()
 }
 
 /// Readiness: the store answers and the service is not shutting down.
@@ -57,17 +64,36 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Readiness>, Ap
         }
         Err(_) => return Err(ApiError::not_ready("the job store does not answer in time")),
     };
-    Ok(Json(Readiness { status: "ready".into(), queued_jobs: counts.queued, running_jobs: counts.running, tires: state.tires.count() }))
+    Ok(Json(Readiness {
+        status: "ready".into(),
+        queued_jobs: counts.queued,
+        running_jobs: counts.running,
+        tires: state.tires.count(),
+    }))
 }
 
 /// Prometheus text exposition.
 #[utoipa::path(get, path = "/metrics", tag = "operations", responses((status = 200, description = "Prometheus text format", content_type = "text/plain", body = String)))]
 pub async fn metrics(State(state): State<AppState>) -> Response {
-    ([(header::CONTENT_TYPE, HeaderValue::from_static("text/plain; version=0.0.4"))], state.metrics.render()).into_response()
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("text/plain; version=0.0.4"),
+        )],
+        state.metrics.render(),
+    )
+        .into_response()
 }
 
 /// This API's OpenAPI 3.1 description.
 #[utoipa::path(get, path = "/openapi.yaml", tag = "operations", responses((status = 200, description = "OpenAPI document", content_type = "application/yaml", body = String)))]
 pub async fn openapi() -> Response {
-    ([(header::CONTENT_TYPE, HeaderValue::from_static("application/yaml"))], super::openapi::yaml()).into_response()
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/yaml"),
+        )],
+        super::openapi::yaml(),
+    )
+        .into_response()
 }

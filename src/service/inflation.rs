@@ -85,17 +85,32 @@ fn check_pressure(p: f64, source: Source) -> Result<f64, ApiError> {
     if p.is_finite() && p > 0.0 {
         Ok(p)
     } else {
-        Err(source.invalid("pressure", format!("pressure must be a positive number, got {p}")))
+        Err(source.invalid(
+            "pressure",
+            format!("pressure must be a positive number, got {p}"),
+        ))
     }
 }
 
 /// The grid of a request, checked, and within the request path's budget.
-fn resolve_grid(tire: &TireEntry, n_phi: Option<usize>, n_xi: Option<usize>, route: Route, source: Source, budget: u64) -> Result<Grid, ApiError> {
-    let (n_phi, n_xi) = (n_phi.unwrap_or(tire.grid.n_phi), n_xi.unwrap_or(tire.grid.n_xi));
+fn resolve_grid(
+    tire: &TireEntry,
+    n_phi: Option<usize>,
+    n_xi: Option<usize>,
+    route: Route,
+    source: Source,
+    budget: u64,
+) -> Result<Grid, ApiError> {
+    let (n_phi, n_xi) = (
+        n_phi.unwrap_or(tire.grid.n_phi),
+        n_xi.unwrap_or(tire.grid.n_xi),
+    );
     let grid = match source {
         Source::Body => Grid::new(n_phi, n_xi, "grid")?,
         Source::Query => Grid::new(n_phi, n_xi, "").map_err(|e| match e {
-            crate::core::CoreError::InvalidSpec { field, message } => ApiError::invalid_query(field.trim_start_matches('.'), message),
+            crate::core::CoreError::InvalidSpec { field, message } => {
+                ApiError::invalid_query(field.trim_start_matches('.'), message)
+            }
             other => other.into(),
         })?,
     };
@@ -113,14 +128,24 @@ struct Solve {
 fn json_response(body: Bytes, lookup: Lookup, report_hit: bool) -> Response {
     let mut r = Response::new(ResponseBody::from(body));
     let h = r.headers_mut();
-    h.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/json"));
+    h.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
     h.insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
-    h.insert(REPORT_CACHE_HEADER, HeaderValue::from_static(if report_hit { "hit" } else { "miss" }));
+    h.insert(
+        REPORT_CACHE_HEADER,
+        HeaderValue::from_static(if report_hit { "hit" } else { "miss" }),
+    );
     r
 }
 
 async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Response, ApiError> {
-    let key = SystemKey { tire: Arc::clone(&tire.id), grid: s.grid, route: s.route };
+    let key = SystemKey {
+        tire: Arc::clone(&tire.id),
+        grid: s.grid,
+        route: s.route,
+    };
     let report_key = ReportKey::new(key.clone(), s.pressure, s.detail);
     if let Some(body) = state.reports.get(&report_key) {
         return Ok(json_response(body, Lookup::Hit, true));
@@ -140,7 +165,12 @@ async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Resp
             let reported = start.elapsed().as_secs_f64() - solved;
             metrics.solve_stage("solve", "request", solved);
             metrics.solve_stage("report", "request", reported);
-            tracing::debug!(solve_ms = solved * 1e3, report_ms = reported * 1e3, bytes = body.len(), "inflation solved");
+            tracing::debug!(
+                solve_ms = solved * 1e3,
+                report_ms = reported * 1e3,
+                bytes = body.len(),
+                "inflation solved"
+            );
             Ok(Bytes::from(body))
         })
         .await??;
@@ -149,7 +179,7 @@ async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Resp
 }
 
 /// Inflate a tire (query parameters; the form for curl and load tests).
-#[utoipa::path(get, path = "/v1/tires/{id}/inflation", tag = "solves", params(("id" = String, Path, description = "Tire id"), InflationQuery),
+#[utoipa::path(get, path = "/v1/tires/{id}/inflation", operation_id = "get_inflation", tag = "solves", params(("id" = String, Path, description = "Tire id"), InflationQuery),
     responses(
         (status = 200, description = "The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached", body = SolveReport),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
@@ -157,12 +187,23 @@ async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Resp
         (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
         (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn inflate_query(State(state): State<AppState>, PathParams(id): PathParams<String>, Query(q): Query<InflationQuery>) -> Result<Response, ApiError> {
+pub async fn inflate_query(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+    Query(q): Query<InflationQuery>,
+) -> Result<Response, ApiError> {
     let tire = state.tires.require(&id)?;
     let route: Route = q.route.unwrap_or_default().into();
     let s = Solve {
         pressure: check_pressure(q.pressure, Source::Query)?,
-        grid: resolve_grid(&tire, q.n_phi, q.n_xi, route, Source::Query, state.settings.cache_bytes)?,
+        grid: resolve_grid(
+            &tire,
+            q.n_phi,
+            q.n_xi,
+            route,
+            Source::Query,
+            state.settings.cache_bytes,
+        )?,
         route,
         detail: q.detail.unwrap_or_default(),
     };
@@ -170,7 +211,7 @@ pub async fn inflate_query(State(state): State<AppState>, PathParams(id): PathPa
 }
 
 /// Inflate a tire.
-#[utoipa::path(post, path = "/v1/tires/{id}/inflation", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = InflationRequest,
+#[utoipa::path(post, path = "/v1/tires/{id}/inflation", operation_id = "post_inflation", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = InflationRequest,
     responses(
         (status = 200, description = "The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached", body = SolveReport),
         (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
@@ -179,12 +220,23 @@ pub async fn inflate_query(State(state): State<AppState>, PathParams(id): PathPa
         (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
         (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn inflate_body(State(state): State<AppState>, PathParams(id): PathParams<String>, Body(req): Body<InflationRequest>) -> Result<Response, ApiError> {
+pub async fn inflate_body(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+    Body(req): Body<InflationRequest>,
+) -> Result<Response, ApiError> {
     let tire = state.tires.require(&id)?;
     let route: Route = req.route.into();
     let s = Solve {
         pressure: check_pressure(req.pressure, Source::Body)?,
-        grid: resolve_grid(&tire, req.grid.map(|g| g.n_phi), req.grid.map(|g| g.n_xi), route, Source::Body, state.settings.cache_bytes)?,
+        grid: resolve_grid(
+            &tire,
+            req.grid.map(|g| g.n_phi),
+            req.grid.map(|g| g.n_xi),
+            route,
+            Source::Body,
+            state.settings.cache_bytes,
+        )?,
         route,
         detail: req.detail,
     };
@@ -230,20 +282,37 @@ pub struct AxleForceReport {
 }
 
 /// Axle forces for a pressure and a vertical load (not implemented yet: 501).
-#[utoipa::path(post, path = "/v1/tires/{id}/axle-force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
+#[utoipa::path(post, path = "/v1/tires/{id}/axle-force", operation_id = "post_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
     responses(
         (status = 200, description = "Axle forces (once the loaded-tire physics lands)", body = AxleForceReport),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Bad field", body = Problem, content_type = "application/problem+json"),
         (status = 501, description = "The loaded-tire physics is not implemented yet", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn axle_force(State(state): State<AppState>, PathParams(id): PathParams<String>, Body(req): Body<AxleForceRequest>) -> Result<Json<AxleForceReport>, ApiError> {
+pub async fn axle_force(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+    Body(req): Body<AxleForceRequest>,
+) -> Result<Json<AxleForceReport>, ApiError> {
     let tire = state.tires.require(&id)?;
     check_pressure(req.pressure, Source::Body)?;
     if !(req.vertical_load.is_finite() && req.vertical_load >= 0.0) {
-        return Err(ApiError::invalid_body("vertical_load", format!("vertical_load must be a non-negative number, got {}", req.vertical_load)));
+        return Err(ApiError::invalid_body(
+            "vertical_load",
+            format!(
+                "vertical_load must be a non-negative number, got {}",
+                req.vertical_load
+            ),
+        ));
     }
-    resolve_grid(&tire, req.grid.map(|g| g.n_phi), req.grid.map(|g| g.n_xi), req.route.into(), Source::Body, state.settings.cache_bytes)?;
+    resolve_grid(
+        &tire,
+        req.grid.map(|g| g.n_phi),
+        req.grid.map(|g| g.n_xi),
+        req.route.into(),
+        Source::Body,
+        state.settings.cache_bytes,
+    )?;
     Err(ApiError::not_implemented(
         "axle forces need the loaded-tire physics (road contact and the nonlinear deflection it brings), which is not implemented yet; \
          the request was valid, and the route and its schema will stay as they are",
@@ -277,19 +346,28 @@ pub struct PlotQuery {
 }
 
 /// The figures a tire's inflation can be drawn as.
-#[utoipa::path(get, path = "/v1/tires/{id}/plots", tag = "plots", params(("id" = String, Path, description = "Tire id")),
+#[utoipa::path(get, path = "/v1/tires/{id}/plots", operation_id = "list_plots", tag = "plots", params(("id" = String, Path, description = "Tire id")),
     responses(
         (status = 200, body = FigureList),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn plots(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Json<FigureList>, ApiError> {
+pub async fn plots(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<Json<FigureList>, ApiError> {
     let tire = state.tires.require(&id)?;
-    let figures = FIGURES.iter().map(|name| FigureLink { name: name.to_string(), href: format!("/v1/tires/{}/plots/{name}.svg", tire.id) }).collect();
+    let figures = FIGURES
+        .iter()
+        .map(|name| FigureLink {
+            name: name.to_string(),
+            href: format!("/v1/tires/{}/plots/{name}.svg", tire.id),
+        })
+        .collect();
     Ok(Json(FigureList { figures }))
 }
 
 /// One figure of a tire's inflation, as SVG (cross-section, displacements, strains, forces, moments).
-#[utoipa::path(get, path = "/v1/tires/{id}/plots/{file}", tag = "plots",
+#[utoipa::path(get, path = "/v1/tires/{id}/plots/{file}", operation_id = "get_plot", tag = "plots",
     params(("id" = String, Path, description = "Tire id"), ("file" = String, Path, description = "Figure name with `.svg`, e.g. `cross-section.svg`"), PlotQuery),
     responses(
         (status = 200, description = "An SVG document", content_type = "image/svg+xml", body = String),
@@ -297,28 +375,61 @@ pub async fn plots(State(state): State<AppState>, PathParams(id): PathParams<Str
         (status = 422, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn plot(State(state): State<AppState>, PathParams((id, file)): PathParams<(String, String)>, Query(q): Query<PlotQuery>) -> Result<Response, ApiError> {
+pub async fn plot(
+    State(state): State<AppState>,
+    PathParams((id, file)): PathParams<(String, String)>,
+    Query(q): Query<PlotQuery>,
+) -> Result<Response, ApiError> {
     let tire = state.tires.require(&id)?;
     let name = file
         .strip_suffix(".svg")
         .and_then(|n| FIGURES.iter().copied().find(|f| *f == n))
-        .ok_or_else(|| ApiError::not_found(format!("no figure {file}; the figures are {}", FIGURES.map(|f| format!("{f}.svg")).join(", "))))?;
+        .ok_or_else(|| {
+            ApiError::not_found(format!(
+                "no figure {file}; the figures are {}",
+                FIGURES.map(|f| format!("{f}.svg")).join(", ")
+            ))
+        })?;
     let route: Route = q.route.unwrap_or_default().into();
     let pressure = check_pressure(q.pressure, Source::Query)?;
-    let grid = resolve_grid(&tire, q.n_phi, q.n_xi, route, Source::Query, state.settings.cache_bytes)?;
+    let grid = resolve_grid(
+        &tire,
+        q.n_phi,
+        q.n_xi,
+        route,
+        Source::Query,
+        state.settings.cache_bytes,
+    )?;
     let _admission = state.compute.admit()?;
-    let (system, lookup) = state.system(&tire, SystemKey { tire: Arc::clone(&tire.id), grid, route }).await?;
+    let (system, lookup) = state
+        .system(
+            &tire,
+            SystemKey {
+                tire: Arc::clone(&tire.id),
+                grid,
+                route,
+            },
+        )
+        .await?;
     let units = tire.tire.units;
     let svg = state
         .compute
         .run(move || -> Result<String, ApiError> {
             let solution = Solution::solve(&system, &Loads::pressure(pressure))?;
-            let figure = inflation_figures(&system, &solution, units).into_iter().find(|(n, _)| *n == name);
-            figure.map(|(_, svg)| svg).ok_or_else(|| ApiError::internal(format!("figure {name} is listed but was not drawn")))
+            let figure = inflation_figures(&system, &solution, units)
+                .into_iter()
+                .find(|(n, _)| *n == name);
+            figure.map(|(_, svg)| svg).ok_or_else(|| {
+                ApiError::internal(format!("figure {name} is listed but was not drawn"))
+            })
         })
         .await??;
     let mut r = Response::new(ResponseBody::from(svg));
-    r.headers_mut().insert(header::CONTENT_TYPE, HeaderValue::from_static("image/svg+xml"));
-    r.headers_mut().insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("image/svg+xml"),
+    );
+    r.headers_mut()
+        .insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
     Ok(r)
 }

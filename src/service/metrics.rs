@@ -4,14 +4,21 @@
 //! several servers in one process (the integration tests) keep separate figures.
 //! Everything is recorded through the [`Metrics`] methods below.
 
-use metrics::{Counter, Gauge, Histogram, Key, KeyName, Label, Level, Metadata, Recorder, SharedString, Unit};
-use metrics_exporter_prometheus::{Matcher, PrometheusBuilder, PrometheusHandle, PrometheusRecorder};
+use metrics::{
+    Counter, Gauge, Histogram, Key, KeyName, Label, Level, Metadata, Recorder, SharedString, Unit,
+};
+use metrics_exporter_prometheus::{
+    Matcher, PrometheusBuilder, PrometheusHandle, PrometheusRecorder,
+};
 
-static META: Metadata<'static> = Metadata::new("carcass::service", Level::INFO, Some(module_path!()));
+static META: Metadata<'static> =
+    Metadata::new("carcass::service", Level::INFO, Some(module_path!()));
 
 /// Latency buckets, seconds: 50 us (a cached answer) to 10 min (a large direct job).
-const SECONDS_BUCKETS: [f64; 22] =
-    [0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 30.0, 60.0, 120.0, 300.0, 600.0];
+const SECONDS_BUCKETS: [f64; 22] = [
+    0.00005, 0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0,
+    2.5, 5.0, 10.0, 30.0, 60.0, 120.0, 300.0, 600.0,
+];
 
 pub const HTTP_DURATION: &str = "carcass_http_request_duration_seconds";
 pub const HTTP_REQUESTS: &str = "carcass_http_requests_total";
@@ -53,27 +60,109 @@ impl Metrics {
                 _ => recorder.describe_histogram(name, unit, help),
             }
         };
-        describe('h', HTTP_DURATION, Some(Unit::Seconds), "HTTP request latency by matched route and method");
-        describe('c', HTTP_REQUESTS, None, "HTTP requests by matched route, method and status");
-        describe('h', SOLVE_DURATION, Some(Unit::Seconds), "Solver stage durations (build, solve, report) by origin (request, job)");
-        describe('c', "carcass_cache_hits_total", None, "Factorization cache hits");
-        describe('c', "carcass_cache_misses_total", None, "Factorization cache misses (each starts one build)");
-        describe('c', "carcass_cache_joins_total", None, "Requests that waited for a build another request started");
-        describe('c', "carcass_cache_evictions_total", None, "Factorizations evicted, least recently used first");
-        describe('g', "carcass_cache_bytes", Some(Unit::Bytes), "Bytes held by cached factorizations");
+        describe(
+            'h',
+            HTTP_DURATION,
+            Some(Unit::Seconds),
+            "HTTP request latency by matched route and method",
+        );
+        describe(
+            'c',
+            HTTP_REQUESTS,
+            None,
+            "HTTP requests by matched route, method and status",
+        );
+        describe(
+            'h',
+            SOLVE_DURATION,
+            Some(Unit::Seconds),
+            "Solver stage durations (build, solve, report) by origin (request, job)",
+        );
+        describe(
+            'c',
+            "carcass_cache_hits_total",
+            None,
+            "Factorization cache hits",
+        );
+        describe(
+            'c',
+            "carcass_cache_misses_total",
+            None,
+            "Factorization cache misses (each starts one build)",
+        );
+        describe(
+            'c',
+            "carcass_cache_joins_total",
+            None,
+            "Requests that waited for a build another request started",
+        );
+        describe(
+            'c',
+            "carcass_cache_evictions_total",
+            None,
+            "Factorizations evicted, least recently used first",
+        );
+        describe(
+            'g',
+            "carcass_cache_bytes",
+            Some(Unit::Bytes),
+            "Bytes held by cached factorizations",
+        );
         describe('g', "carcass_cache_entries", None, "Cached factorizations");
-        describe('c', "carcass_report_cache_hits_total", None, "Rendered-report cache hits");
-        describe('c', "carcass_report_cache_misses_total", None, "Rendered-report cache misses");
-        describe('g', "carcass_report_cache_bytes", Some(Unit::Bytes), "Bytes held by cached rendered reports");
-        describe('g', "carcass_compute_inflight", None, "Requests holding or waiting for a solver slot");
-        describe('c', "carcass_compute_shed_total", None, "Requests refused with 503 because the solver backlog was full");
-        describe('g', "carcass_queue_depth", None, "Jobs queued, not yet running");
+        describe(
+            'c',
+            "carcass_report_cache_hits_total",
+            None,
+            "Rendered-report cache hits",
+        );
+        describe(
+            'c',
+            "carcass_report_cache_misses_total",
+            None,
+            "Rendered-report cache misses",
+        );
+        describe(
+            'g',
+            "carcass_report_cache_bytes",
+            Some(Unit::Bytes),
+            "Bytes held by cached rendered reports",
+        );
+        describe(
+            'g',
+            "carcass_compute_inflight",
+            None,
+            "Requests holding or waiting for a solver slot",
+        );
+        describe(
+            'c',
+            "carcass_compute_shed_total",
+            None,
+            "Requests refused with 503 because the solver backlog was full",
+        );
+        describe(
+            'g',
+            "carcass_queue_depth",
+            None,
+            "Jobs queued, not yet running",
+        );
         describe('g', "carcass_jobs_running", None, "Jobs running");
         describe('c', "carcass_jobs_submitted_total", None, "Jobs accepted");
-        describe('c', "carcass_jobs_rejected_total", None, "Job submissions refused with 429 because the queue was full");
-        describe('c', "carcass_jobs_finished_total", None, "Jobs finished, by final state");
-        let counter = |name: &'static str| recorder.register_counter(&Key::from_static_name(name), &META);
-        let gauge = |name: &'static str| recorder.register_gauge(&Key::from_static_name(name), &META);
+        describe(
+            'c',
+            "carcass_jobs_rejected_total",
+            None,
+            "Job submissions refused with 429 because the queue was full",
+        );
+        describe(
+            'c',
+            "carcass_jobs_finished_total",
+            None,
+            "Jobs finished, by final state",
+        );
+        let counter =
+            |name: &'static str| recorder.register_counter(&Key::from_static_name(name), &META);
+        let gauge =
+            |name: &'static str| recorder.register_gauge(&Key::from_static_name(name), &META);
         Self {
             cache_hits: counter("carcass_cache_hits_total"),
             cache_misses: counter("carcass_cache_misses_total"),
@@ -97,25 +186,47 @@ impl Metrics {
 
     /// One answered HTTP request.
     pub fn http(&self, method: &str, route: &str, status: u16, seconds: f64) {
-        let labels = || vec![Label::new("method", method.to_owned()), Label::new("route", route.to_owned())];
-        self.recorder.register_histogram(&Key::from_parts(HTTP_DURATION, labels()), &META).record(seconds);
+        let labels = || {
+            vec![
+                Label::new("method", method.to_owned()),
+                Label::new("route", route.to_owned()),
+            ]
+        };
+        self.recorder
+            .register_histogram(&Key::from_parts(HTTP_DURATION, labels()), &META)
+            .record(seconds);
         let mut with_status = labels();
         with_status.push(Label::new("status", status.to_string()));
-        self.recorder.register_counter(&Key::from_parts(HTTP_REQUESTS, with_status), &META).increment(1);
+        self.recorder
+            .register_counter(&Key::from_parts(HTTP_REQUESTS, with_status), &META)
+            .increment(1);
     }
 
     /// One solver stage: `stage` is build, solve or report; `origin` request or job.
     pub fn solve_stage(&self, stage: &'static str, origin: &'static str, seconds: f64) {
-        self.histogram(SOLVE_DURATION, &[("stage", stage), ("origin", origin)]).record(seconds);
+        self.histogram(SOLVE_DURATION, &[("stage", stage), ("origin", origin)])
+            .record(seconds);
     }
 
     pub fn job_finished(&self, state: &'static str) {
-        self.recorder.register_counter(&Key::from_parts("carcass_jobs_finished_total", vec![Label::from_static_parts("state", state)]), &META).increment(1);
+        self.recorder
+            .register_counter(
+                &Key::from_parts(
+                    "carcass_jobs_finished_total",
+                    vec![Label::from_static_parts("state", state)],
+                ),
+                &META,
+            )
+            .increment(1);
     }
 
     fn histogram(&self, name: &'static str, labels: &[(&'static str, &'static str)]) -> Histogram {
-        let labels: Vec<Label> = labels.iter().map(|(k, v)| Label::from_static_parts(k, v)).collect();
-        self.recorder.register_histogram(&Key::from_parts(name, labels), &META)
+        let labels: Vec<Label> = labels
+            .iter()
+            .map(|(k, v)| Label::from_static_parts(k, v))
+            .collect();
+        self.recorder
+            .register_histogram(&Key::from_parts(name, labels), &META)
     }
 
     /// The Prometheus text exposition.

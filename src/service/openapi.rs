@@ -5,7 +5,9 @@
 
 use super::error::Problem;
 use super::health::{Health, Readiness};
-use super::inflation::{AxleForceReport, AxleForceRequest, ContactPatch, FigureLink, FigureList, InflationRequest};
+use super::inflation::{
+    AxleForceReport, AxleForceRequest, ContactPatch, FigureLink, FigureList, InflationRequest,
+};
 use super::jobs::{Job, JobLinks, JobList, JobRequest, JobTimings};
 use super::store::{JobProgress, JobState, StageTimings};
 use super::tires::{TireDetail, TireLinks, TireList, TireSummary};
@@ -52,5 +54,7 @@ pub struct ApiDoc;
 
 /// The document as YAML, as checked in at `api/openapi.yaml`.
 pub fn yaml() -> String {
-    ApiDoc::openapi().to_yaml().expect("the OpenAPI document serialises to YAML")
+    ApiDoc::openapi()
+        .to_yaml()
+        .expect("the OpenAPI document serialises to YAML")
 }

@@ -41,13 +41,25 @@ impl Deref for AppState {
 
 impl AppState {
     /// Loads the stored tires and wires the parts together.
-    pub async fn new(settings: Settings, tire_store: Arc<dyn TireStore>, jobs: Arc<dyn JobStore>) -> anyhow::Result<Self> {
+    pub async fn new(
+        settings: Settings,
+        tire_store: Arc<dyn TireStore>,
+        jobs: Arc<dyn JobStore>,
+    ) -> anyhow::Result<Self> {
         let metrics = Arc::new(Metrics::new());
         let systems = Arc::new(SystemCache::new(settings.cache_bytes, Arc::clone(&metrics)));
         let tires = Tires::load(tire_store).await?;
-        let runner = Arc::new(Runner::new(Arc::clone(&jobs), Arc::clone(&systems), Arc::clone(&metrics)));
+        let runner = Arc::new(Runner::new(
+            Arc::clone(&jobs),
+            Arc::clone(&systems),
+            Arc::clone(&metrics),
+        ));
         Ok(Self(Arc::new(Shared {
-            compute: Compute::new(settings.compute_concurrency, settings.compute_backlog, Arc::clone(&metrics)),
+            compute: Compute::new(
+                settings.compute_concurrency,
+                settings.compute_backlog,
+                Arc::clone(&metrics),
+            ),
             reports: ReportCache::new(settings.report_cache_bytes, Arc::clone(&metrics)),
             settings,
             metrics,
@@ -61,7 +73,11 @@ impl AppState {
 
     /// The factorized system of `tire` on `key`'s grid and route: cached, joined, or
     /// built now on a compute slot.
-    pub async fn system(&self, tire: &Arc<TireEntry>, key: SystemKey) -> Result<(Arc<System>, Lookup), ApiError> {
+    pub async fn system(
+        &self,
+        tire: &Arc<TireEntry>,
+        key: SystemKey,
+    ) -> Result<(Arc<System>, Lookup), ApiError> {
         let (state, tire, k) = (self.clone(), Arc::clone(tire), key.clone());
         self.systems
             .get_or_build(key, move || async move {

@@ -40,7 +40,13 @@ pub struct Tires {
 fn entry(spec: TireSpec, created_ms: i64) -> Result<TireEntry, ApiError> {
     let tire = spec.validate()?;
     let grid = spec.grid()?;
-    Ok(TireEntry { id: spec.id().into(), spec, tire, grid, created_ms })
+    Ok(TireEntry {
+        id: spec.id().into(),
+        spec,
+        tire,
+        grid,
+        created_ms,
+    })
 }
 
 impl Tires {
@@ -49,24 +55,37 @@ impl Tires {
     pub async fn load(store: Arc<dyn TireStore>) -> anyhow::Result<Self> {
         let mut map = HashMap::new();
         for rec in store.tires().await? {
-            match TireSpec::from_json(rec.spec_json.as_bytes()).map_err(|e| e.to_string()).and_then(|s| entry(s, rec.created_ms).map_err(|e| e.problem().detail)) {
+            match TireSpec::from_json(rec.spec_json.as_bytes())
+                .map_err(|e| e.to_string())
+                .and_then(|s| entry(s, rec.created_ms).map_err(|e| e.problem().detail))
+            {
                 Ok(e) => {
                     map.insert(Arc::clone(&e.id), Arc::new(e));
                 }
-                Err(why) => tracing::warn!(tire = %rec.id, %why, "stored tire no longer validates; not served"),
+                Err(why) => {
+                    tracing::warn!(tire = %rec.id, %why, "stored tire no longer validates; not served")
+                }
             }
         }
         tracing::info!(tires = map.len(), "tires loaded");
-        Ok(Self { map: RwLock::new(map), store })
+        Ok(Self {
+            map: RwLock::new(map),
+            store,
+        })
     }
 
     pub fn get(&self, id: &str) -> Option<Arc<TireEntry>> {
-        self.map.read().unwrap_or_else(|e| e.into_inner()).get(id).cloned()
+        self.map
+            .read()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(id)
+            .cloned()
     }
 
     /// The tire, or 404.
     pub fn require(&self, id: &str) -> Result<Arc<TireEntry>, ApiError> {
-        self.get(id).ok_or_else(|| ApiError::not_found(format!("no tire with id {id}")))
+        self.get(id)
+            .ok_or_else(|| ApiError::not_found(format!("no tire with id {id}")))
     }
 
     pub fn count(&self) -> usize {
@@ -74,8 +93,18 @@ impl Tires {
     }
 
     fn all(&self) -> Vec<Arc<TireEntry>> {
-        let mut all: Vec<_> = self.map.read().unwrap_or_else(|e| e.into_inner()).values().cloned().collect();
-        all.sort_by(|a, b| a.created_ms.cmp(&b.created_ms).then_with(|| a.id.cmp(&b.id)));
+        let mut all: Vec<_> = self
+            .map
+            .read()
+            .unwrap_or_else(|e| e.into_inner())
+            .values()
+            .cloned()
+            .collect();
+        all.sort_by(|a, b| {
+            a.created_ms
+                .cmp(&b.created_ms)
+                .then_with(|| a.id.cmp(&b.id))
+        });
         all
     }
 }
@@ -136,7 +165,10 @@ pub const MAX_PAGE: usize = 1000;
 pub fn page_limit(limit: Option<usize>) -> Result<usize, ApiError> {
     match limit.unwrap_or(100) {
         n @ 1..=MAX_PAGE => Ok(n),
-        n => Err(ApiError::invalid_query("limit", format!("query parameter limit must be 1 to {MAX_PAGE}, got {n}"))),
+        n => Err(ApiError::invalid_query(
+            "limit",
+            format!("query parameter limit must be 1 to {MAX_PAGE}, got {n}"),
+        )),
     }
 }
 
@@ -146,20 +178,30 @@ fn summary(e: &TireEntry) -> TireSummary {
         id: e.id.to_string(),
         name: e.spec.name.clone(),
         units: e.spec.units,
-        grid: GridSpec { n_phi: e.grid.n_phi, n_xi: e.grid.n_xi },
+        grid: GridSpec {
+            n_phi: e.grid.n_phi,
+            n_xi: e.grid.n_xi,
+        },
         created_at: rfc3339(e.created_ms),
-        links: TireLinks { inflation: format!("{base}/inflation"), plots: format!("{base}/plots"), this: base },
+        links: TireLinks {
+            inflation: format!("{base}/inflation"),
+            plots: format!("{base}/plots"),
+            this: base,
+        },
     }
 }
 
 fn location(id: &str) -> HeaderMap {
     let mut h = HeaderMap::new();
-    h.insert(header::LOCATION, HeaderValue::from_str(&format!("/v1/tires/{id}")).expect("hex ids are valid header values"));
+    h.insert(
+        header::LOCATION,
+        HeaderValue::from_str(&format!("/v1/tires/{id}")).expect("hex ids are valid header values"),
+    );
     h
 }
 
 /// Store a tire spec.
-#[utoipa::path(post, path = "/v1/tires", tag = "tires", request_body = TireSpec,
+#[utoipa::path(post, path = "/v1/tires", operation_id = "create_tire", tag = "tires", request_body = TireSpec,
     responses(
         (status = 201, description = "Stored; `Location` names the tire", body = TireSummary),
         (status = 200, description = "The same spec was stored already; the existing tire", body = TireSummary),
@@ -168,20 +210,36 @@ fn location(id: &str) -> HeaderMap {
         (status = 415, description = "Not a JSON content type", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid spec; `field` is the JSON path of the offending value", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn create(State(state): State<AppState>, Body(spec): Body<TireSpec>) -> Result<(StatusCode, HeaderMap, Json<TireSummary>), ApiError> {
+pub async fn create(
+    State(state): State<AppState>,
+    Body(spec): Body<TireSpec>,
+) -> Result<(StatusCode, HeaderMap, Json<TireSummary>), ApiError> {
     let id = spec.id();
     if let Some(existing) = state.tires.get(&id) {
         return Ok((StatusCode::OK, location(&id), Json(summary(&existing))));
     }
     let created_ms = now_ms();
     let e = state.compute.run(move || entry(spec, created_ms)).await??;
-    let rec = TireRecord { id: e.id.to_string(), spec_json: serde_json::to_string(&e.spec).map_err(ApiError::internal)?, created_ms };
-    let stored_now = state.tires.store.put_tire(rec).await.map_err(ApiError::internal)?;
+    let rec = TireRecord {
+        id: e.id.to_string(),
+        spec_json: serde_json::to_string(&e.spec).map_err(ApiError::internal)?,
+        created_ms,
+    };
+    let stored_now = state
+        .tires
+        .store
+        .put_tire(rec)
+        .await
+        .map_err(ApiError::internal)?;
     let mut map = state.tires.map.write().unwrap_or_else(|e| e.into_inner());
     // A concurrent create of the same spec may have won; answer with the tire as kept.
     let kept = Arc::clone(map.entry(Arc::clone(&e.id)).or_insert_with(|| Arc::new(e)));
     drop(map);
-    let status = if stored_now { StatusCode::CREATED } else { StatusCode::OK };
+    let status = if stored_now {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
     if stored_now {
         tracing::info!(tire = %kept.id, "tire stored");
     }
@@ -189,39 +247,69 @@ pub async fn create(State(state): State<AppState>, Body(spec): Body<TireSpec>) -
 }
 
 /// List tires, oldest first.
-#[utoipa::path(get, path = "/v1/tires", tag = "tires", params(Page),
+#[utoipa::path(get, path = "/v1/tires", operation_id = "list_tires", tag = "tires", params(Page),
     responses(
         (status = 200, body = TireList),
         (status = 422, description = "Bad paging parameter", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn list(State(state): State<AppState>, Query(page): Query<Page>) -> Result<Json<TireList>, ApiError> {
+pub async fn list(
+    State(state): State<AppState>,
+    Query(page): Query<Page>,
+) -> Result<Json<TireList>, ApiError> {
     let limit = page_limit(page.limit)?;
     let all = state.tires.all();
-    let tires = all.iter().skip(page.offset.unwrap_or(0)).take(limit).map(|e| summary(e)).collect();
-    Ok(Json(TireList { tires, total: all.len() }))
+    let tires = all
+        .iter()
+        .skip(page.offset.unwrap_or(0))
+        .take(limit)
+        .map(|e| summary(e))
+        .collect();
+    Ok(Json(TireList {
+        tires,
+        total: all.len(),
+    }))
 }
 
 /// One tire, with its spec.
-#[utoipa::path(get, path = "/v1/tires/{id}", tag = "tires", params(("id" = String, Path, description = "Tire id")),
+#[utoipa::path(get, path = "/v1/tires/{id}", operation_id = "get_tire", tag = "tires", params(("id" = String, Path, description = "Tire id")),
     responses(
         (status = 200, body = TireDetail),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn get(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Json<TireDetail>, ApiError> {
+pub async fn get(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<Json<TireDetail>, ApiError> {
     let e = state.tires.require(&id)?;
-    Ok(Json(TireDetail { tire: summary(&e), spec: e.spec.clone() }))
+    Ok(Json(TireDetail {
+        tire: summary(&e),
+        spec: e.spec.clone(),
+    }))
 }
 
 /// Delete a tire and drop its cached factorizations and reports. Jobs keep their own copy of the spec.
-#[utoipa::path(delete, path = "/v1/tires/{id}", tag = "tires", params(("id" = String, Path, description = "Tire id")),
+#[utoipa::path(delete, path = "/v1/tires/{id}", operation_id = "delete_tire", tag = "tires", params(("id" = String, Path, description = "Tire id")),
     responses(
         (status = 204, description = "Deleted"),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn delete(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<StatusCode, ApiError> {
+pub async fn delete(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<StatusCode, ApiError> {
     state.tires.require(&id)?;
-    state.tires.store.delete_tire(id.clone()).await.map_err(ApiError::internal)?;
-    let removed = state.tires.map.write().unwrap_or_else(|e| e.into_inner()).remove(id.as_str());
+    state
+        .tires
+        .store
+        .delete_tire(id.clone())
+        .await
+        .map_err(ApiError::internal)?;
+    let removed = state
+        .tires
+        .map
+        .write()
+        .unwrap_or_else(|e| e.into_inner())
+        .remove(id.as_str());
     if removed.is_none() {
         return Err(ApiError::not_found(format!("no tire with id {id}")));
     }

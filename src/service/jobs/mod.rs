@@ -12,7 +12,9 @@ pub mod runner;
 use super::clock::{now_ms, rfc3339};
 use super::error::{ApiError, Problem};
 use super::extract::{Body, PathParams, Query};
-use super::store::{CancelResult, JobProgress, JobRecord, JobState, JobSummary, NewJob, StageTimings, Submitted};
+use super::store::{
+    CancelResult, JobProgress, JobRecord, JobState, JobSummary, NewJob, StageTimings, Submitted,
+};
 use super::tires::page_limit;
 use super::AppState;
 use crate::core::grid::{Grid, Route};
@@ -58,15 +60,23 @@ pub struct Checked {
 impl JobRequest {
     /// Validates the request as the worker will run it; `budget` bounds the factorization.
     pub fn check(&self, budget: u64) -> Result<Checked, ApiError> {
-        let tire = self.spec.validate().map_err(|e| ApiError::from(e).within("spec"))?;
+        let tire = self
+            .spec
+            .validate()
+            .map_err(|e| ApiError::from(e).within("spec"))?;
         let grid = match self.grid {
             Some(g) => Grid::new(g.n_phi, g.n_xi, "grid")?,
-            None => self.spec.grid().map_err(|e| ApiError::from(e).within("spec"))?,
+            None => self
+                .spec
+                .grid()
+                .map_err(|e| ApiError::from(e).within("spec"))?,
         };
         let route: Route = self.route.into();
         grid.check_budget(route, budget)?;
         if let Some(loads) = &self.loads {
-            loads.to_loads(tire.units).validate(tire.meridian.length(), "loads")?;
+            loads
+                .to_loads(tire.units)
+                .validate(tire.meridian.length(), "loads")?;
         }
         Ok(Checked { tire, grid, route })
     }
@@ -143,13 +153,19 @@ impl From<JobRecord> for Job {
             (_, Some(s)) => Some(seconds(r.created_ms, s)),
             _ => None,
         };
-        let run_seconds = r.started_ms.filter(|_| r.state != JobState::Queued).map(|s| seconds(s, r.finished_ms.unwrap_or(now)));
+        let run_seconds = r
+            .started_ms
+            .filter(|_| r.state != JobState::Queued)
+            .map(|s| seconds(s, r.finished_ms.unwrap_or(now)));
         Job {
             id: r.id,
             state: r.state,
             tire_id: r.summary.tire_id,
             tire_name: r.summary.tire_name,
-            grid: GridSpec { n_phi: r.summary.n_phi, n_xi: r.summary.n_xi },
+            grid: GridSpec {
+                n_phi: r.summary.n_phi,
+                n_xi: r.summary.n_xi,
+            },
             route: r.summary.route,
             detail: r.summary.detail,
             attempts: r.attempts,
@@ -164,7 +180,11 @@ impl From<JobRecord> for Job {
                 stages: r.timings,
             },
             error: r.error,
-            links: JobLinks { result: format!("{base}/result"), cancel: format!("{base}/cancel"), this: base },
+            links: JobLinks {
+                result: format!("{base}/result"),
+                cancel: format!("{base}/cancel"),
+                this: base,
+            },
         }
     }
 }
@@ -190,18 +210,22 @@ pub struct JobListQuery {
 /// submission time and never collide in practice.
 fn new_job_id() -> String {
     static SEQUENCE: AtomicU64 = AtomicU64::new(0);
-    let random = RandomState::new().hash_one((SEQUENCE.fetch_add(1, Ordering::Relaxed), std::process::id()));
+    let random =
+        RandomState::new().hash_one((SEQUENCE.fetch_add(1, Ordering::Relaxed), std::process::id()));
     format!("{:012x}{random:016x}", now_ms())
 }
 
 fn job_location(id: &str) -> HeaderMap {
     let mut h = HeaderMap::new();
-    h.insert(header::LOCATION, HeaderValue::from_str(&format!("/v1/jobs/{id}")).expect("hex ids are valid header values"));
+    h.insert(
+        header::LOCATION,
+        HeaderValue::from_str(&format!("/v1/jobs/{id}")).expect("hex ids are valid header values"),
+    );
     h
 }
 
 /// Submit a full solve.
-#[utoipa::path(post, path = "/v1/jobs", tag = "jobs", request_body = JobRequest,
+#[utoipa::path(post, path = "/v1/jobs", operation_id = "submit_job", tag = "jobs", request_body = JobRequest,
     responses(
         (status = 202, description = "Queued; `Location` names the job", body = Job),
         (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
@@ -210,7 +234,10 @@ fn job_location(id: &str) -> HeaderMap {
         (status = 429, description = "Queue full; see Retry-After", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Shutting down", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn submit(State(state): State<AppState>, Body(req): Body<JobRequest>) -> Result<(StatusCode, HeaderMap, Json<Job>), ApiError> {
+pub async fn submit(
+    State(state): State<AppState>,
+    Body(req): Body<JobRequest>,
+) -> Result<(StatusCode, HeaderMap, Json<Job>), ApiError> {
     if state.is_shutting_down() {
         return Err(ApiError::shutting_down());
     }
@@ -237,12 +264,21 @@ pub async fn submit(State(state): State<AppState>, Body(req): Body<JobRequest>) 
         },
     };
     let capacity = state.settings.queue_capacity;
-    match state.jobs.submit(job, capacity).await.map_err(ApiError::internal)? {
+    match state
+        .jobs
+        .submit(job, capacity)
+        .await
+        .map_err(ApiError::internal)?
+    {
         Submitted::Accepted(record) => {
             state.metrics.jobs_submitted.increment(1);
             state.runner.wake();
             tracing::info!(job = %record.id, tire = %record.summary.tire_id, n_phi = record.summary.n_phi, n_xi = record.summary.n_xi, route = ?record.summary.route, "job queued");
-            Ok((StatusCode::ACCEPTED, job_location(&record.id), Json((*record).into())))
+            Ok((
+                StatusCode::ACCEPTED,
+                job_location(&record.id),
+                Json((*record).into()),
+            ))
         }
         Submitted::Full => {
             state.metrics.jobs_rejected.increment(1);
@@ -252,41 +288,66 @@ pub async fn submit(State(state): State<AppState>, Body(req): Body<JobRequest>) 
 }
 
 /// List jobs, newest first.
-#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(JobListQuery),
+#[utoipa::path(get, path = "/v1/jobs", operation_id = "list_jobs", tag = "jobs", params(JobListQuery),
     responses(
         (status = 200, body = JobList),
         (status = 422, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn list(State(state): State<AppState>, Query(q): Query<JobListQuery>) -> Result<Json<JobList>, ApiError> {
+pub async fn list(
+    State(state): State<AppState>,
+    Query(q): Query<JobListQuery>,
+) -> Result<Json<JobList>, ApiError> {
     let limit = page_limit(q.limit)?;
-    let jobs = state.jobs.jobs(q.state, limit).await.map_err(ApiError::internal)?;
-    Ok(Json(JobList { jobs: jobs.into_iter().map(Job::from).collect() }))
+    let jobs = state
+        .jobs
+        .jobs(q.state, limit)
+        .await
+        .map_err(ApiError::internal)?;
+    Ok(Json(JobList {
+        jobs: jobs.into_iter().map(Job::from).collect(),
+    }))
 }
 
 async fn find(state: &AppState, id: &str) -> Result<JobRecord, ApiError> {
-    state.jobs.job(id.to_owned()).await.map_err(ApiError::internal)?.ok_or_else(|| ApiError::not_found(format!("no job with id {id}")))
+    state
+        .jobs
+        .job(id.to_owned())
+        .await
+        .map_err(ApiError::internal)?
+        .ok_or_else(|| ApiError::not_found(format!("no job with id {id}")))
 }
 
 /// A job's status, progress and timings.
-#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+#[utoipa::path(get, path = "/v1/jobs/{id}", operation_id = "get_job", tag = "jobs", params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, body = Job),
         (status = 404, description = "No such job (or past its retention)", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn get(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Json<Job>, ApiError> {
+pub async fn get(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<Json<Job>, ApiError> {
     Ok(Json(find(&state, &id).await?.into()))
 }
 
 /// Cancel a job: a queued one at once, a running one at its next progress report.
-#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", operation_id = "cancel_job", tag = "jobs", params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, description = "Cancelled (it was queued)", body = Job),
         (status = 202, description = "Cancel requested; the running solve stops at its next progress report", body = Job),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Already finished", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn cancel(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<(StatusCode, Json<Job>), ApiError> {
-    match state.jobs.cancel(id.clone()).await.map_err(ApiError::internal)? {
+pub async fn cancel(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<(StatusCode, Json<Job>), ApiError> {
+    match state
+        .jobs
+        .cancel(id.clone())
+        .await
+        .map_err(ApiError::internal)?
+    {
         CancelResult::Cancelled(r) => {
             tracing::info!(job = %id, "queued job cancelled");
             Ok((StatusCode::OK, Json(r.into())))
@@ -296,25 +357,50 @@ pub async fn cancel(State(state): State<AppState>, PathParams(id): PathParams<St
             tracing::info!(job = %id, "cancel requested for a running job");
             Ok((StatusCode::ACCEPTED, Json(r.into())))
         }
-        CancelResult::Finished(r) => Err(ApiError::conflict(format!("job {id} has already finished ({})", r.state.as_str()))),
+        CancelResult::Finished(r) => Err(ApiError::conflict(format!(
+            "job {id} has already finished ({})",
+            r.state.as_str()
+        ))),
         CancelResult::NotFound => Err(ApiError::not_found(format!("no job with id {id}"))),
     }
 }
 
 /// The result of a succeeded job.
-#[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs", params(("id" = String, Path, description = "Job id")),
+#[utoipa::path(get, path = "/v1/jobs/{id}/result", operation_id = "get_job_result", tag = "jobs", params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, description = "The solve report", body = SolveReport),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Not succeeded (yet): queued, running, failed or cancelled", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn result(State(state): State<AppState>, PathParams(id): PathParams<String>) -> Result<Response, ApiError> {
+pub async fn result(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+) -> Result<Response, ApiError> {
     let job = find(&state, &id).await?;
     if job.state != JobState::Succeeded {
-        let why = job.error.map(|e| format!(": {}", e.detail)).unwrap_or_default();
-        return Err(ApiError::conflict(format!("job {id} is {}, so it has no result{why}", job.state.as_str())));
+        let why = job
+            .error
+            .map(|e| format!(": {}", e.detail))
+            .unwrap_or_default();
+        return Err(ApiError::conflict(format!(
+            "job {id} is {}, so it has no result{why}",
+            job.state.as_str()
+        )));
     }
-    let report = state.jobs.result(id.clone()).await.map_err(ApiError::internal)?;
-    let report = report.ok_or_else(|| ApiError::internal(format!("job {id} succeeded but its result is missing")))?;
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], report).into_response())
+    let report = state
+        .jobs
+        .result(id.clone())
+        .await
+        .map_err(ApiError::internal)?;
+    let report = report.ok_or_else(|| {
+        ApiError::internal(format!("job {id} succeeded but its result is missing"))
+    })?;
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        report,
+    )
+        .into_response())
 }

@@ -55,8 +55,14 @@ impl JobControl {
 
 /// How a run on the blocking thread ended.
 enum RunEnd {
-    Done { report_json: String, timings: StageTimings },
-    Failed { error: ApiError, timings: Option<StageTimings> },
+    Done {
+        report_json: String,
+        timings: StageTimings,
+    },
+    Failed {
+        error: ApiError,
+        timings: Option<StageTimings>,
+    },
     Stopped,
 }
 
@@ -70,12 +76,26 @@ pub struct Runner {
 
 impl Runner {
     pub fn new(store: Arc<dyn JobStore>, cache: Arc<SystemCache>, metrics: Arc<Metrics>) -> Self {
-        Self { store, cache, metrics, wake: Notify::new(), running: Mutex::new(HashMap::new()) }
+        Self {
+            store,
+            cache,
+            metrics,
+            wake: Notify::new(),
+            running: Mutex::new(HashMap::new()),
+        }
     }
 
     /// Starts `n` workers; they stop when `stop` turns true.
     pub fn start(self: &Arc<Self>, n: usize, stop: watch::Receiver<bool>) -> Vec<JoinHandle<()>> {
-        (0..n).map(|k| tokio::spawn(Arc::clone(self).worker(k, stop.clone()).instrument(tracing::info_span!("worker", worker = k)))).collect()
+        (0..n)
+            .map(|k| {
+                tokio::spawn(
+                    Arc::clone(self)
+                        .worker(k, stop.clone())
+                        .instrument(tracing::info_span!("worker", worker = k)),
+                )
+            })
+            .collect()
     }
 
     /// A job was queued.
@@ -85,7 +105,12 @@ impl Runner {
 
     /// Stops a running job of this process at its next progress report.
     pub fn cancel(&self, id: &str) {
-        if let Some(c) = self.running.lock().unwrap_or_else(|e| e.into_inner()).get(id) {
+        if let Some(c) = self
+            .running
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(id)
+        {
             c.cancel.store(true, Ordering::Release);
         }
     }
@@ -182,23 +207,47 @@ impl Runner {
 }
 
 /// Runs one job to its end, on a blocking thread.
-fn run(input_json: &str, cache: &SystemCache, metrics: &Metrics, control: &JobControl, progress: &watch::Sender<Option<JobProgress>>) -> RunEnd {
+fn run(
+    input_json: &str,
+    cache: &SystemCache,
+    metrics: &Metrics,
+    control: &JobControl,
+    progress: &watch::Sender<Option<JobProgress>>,
+) -> RunEnd {
     let report = |stage: &str, done: usize, total: usize| {
-        progress.send_replace(Some(JobProgress { stage: stage.to_owned(), done: done as u64, total: total as u64 }));
+        progress.send_replace(Some(JobProgress {
+            stage: stage.to_owned(),
+            done: done as u64,
+            total: total as u64,
+        }));
     };
     let req: JobRequest = match crate::spec::parse_json(input_json.as_bytes()) {
         Ok(r) => r,
-        Err(e) => return RunEnd::Failed { error: ApiError::internal(format!("stored job input does not parse: {e}")), timings: None },
+        Err(e) => {
+            return RunEnd::Failed {
+                error: ApiError::internal(format!("stored job input does not parse: {e}")),
+                timings: None,
+            }
+        }
     };
     // Checked at submission; checked again because the physics' rules may have grown
     // stricter since, and the budget no longer matters once accepted.
     let checked = match req.check(u64::MAX) {
         Ok(c) => c,
-        Err(error) => return RunEnd::Failed { error, timings: None },
+        Err(error) => {
+            return RunEnd::Failed {
+                error,
+                timings: None,
+            }
+        }
     };
     let mut timings = StageTimings::default();
     let start = Instant::now();
-    let key = SystemKey { tire: req.spec.id().into(), grid: checked.grid, route: checked.route };
+    let key = SystemKey {
+        tire: req.spec.id().into(),
+        grid: checked.grid,
+        route: checked.route,
+    };
     let system = match cache.peek(&key) {
         Some(s) => {
             timings.cached_factorization = true;
@@ -216,13 +265,22 @@ fn run(input_json: &str, cache: &SystemCache, metrics: &Metrics, control: &JobCo
             match System::build(&checked.tire, checked.grid, checked.route, &mut sink) {
                 Ok(s) => Arc::new(s),
                 Err(CoreError::Cancelled { .. }) => return RunEnd::Stopped,
-                Err(e) => return RunEnd::Failed { error: e.into(), timings: None },
+                Err(e) => {
+                    return RunEnd::Failed {
+                        error: e.into(),
+                        timings: None,
+                    }
+                }
             }
         }
     };
     timings.build_seconds = start.elapsed().as_secs_f64();
     metrics.solve_stage("build", "job", timings.build_seconds);
-    tracing::info!(build_ms = timings.build_seconds * 1e3, cached = timings.cached_factorization, "factorized");
+    tracing::info!(
+        build_ms = timings.build_seconds * 1e3,
+        cached = timings.cached_factorization,
+        "factorized"
+    );
     if control.should_stop() {
         return RunEnd::Stopped;
     }
@@ -231,7 +289,12 @@ fn run(input_json: &str, cache: &SystemCache, metrics: &Metrics, control: &JobCo
     let start = Instant::now();
     let solution = match Solution::solve(&system, &loads) {
         Ok(s) => s,
-        Err(e) => return RunEnd::Failed { error: e.into(), timings: Some(timings) },
+        Err(e) => {
+            return RunEnd::Failed {
+                error: e.into(),
+                timings: Some(timings),
+            }
+        }
     };
     timings.solve_seconds = start.elapsed().as_secs_f64();
     metrics.solve_stage("solve", "job", timings.solve_seconds);
@@ -240,12 +303,31 @@ fn run(input_json: &str, cache: &SystemCache, metrics: &Metrics, control: &JobCo
     }
     report("report", 0, 1);
     let start = Instant::now();
-    let report_json = match serde_json::to_string(&SolveReport::new(&system, checked.tire.units, loads.pressure, &solution, req.detail)) {
+    let report_json = match serde_json::to_string(&SolveReport::new(
+        &system,
+        checked.tire.units,
+        loads.pressure,
+        &solution,
+        req.detail,
+    )) {
         Ok(j) => j,
-        Err(e) => return RunEnd::Failed { error: ApiError::internal(e), timings: Some(timings) },
+        Err(e) => {
+            return RunEnd::Failed {
+                error: ApiError::internal(e),
+                timings: Some(timings),
+            }
+        }
     };
     timings.report_seconds = start.elapsed().as_secs_f64();
     metrics.solve_stage("report", "job", timings.report_seconds);
-    tracing::info!(solve_ms = timings.solve_seconds * 1e3, report_ms = timings.report_seconds * 1e3, bytes = report_json.len(), "solved");
-    RunEnd::Done { report_json, timings }
+    tracing::info!(
+        solve_ms = timings.solve_seconds * 1e3,
+        report_ms = timings.report_seconds * 1e3,
+        bytes = report_json.len(),
+        "solved"
+    );
+    RunEnd::Done {
+        report_json,
+        timings,
+    }
 }

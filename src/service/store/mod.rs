@@ -90,11 +90,22 @@ impl JobState {
     }
 
     pub fn parse(s: &str) -> Option<Self> {
-        [JobState::Queued, JobState::Running, JobState::Succeeded, JobState::Failed, JobState::Cancelled].into_iter().find(|x| x.as_str() == s)
+        [
+            JobState::Queued,
+            JobState::Running,
+            JobState::Succeeded,
+            JobState::Failed,
+            JobState::Cancelled,
+        ]
+        .into_iter()
+        .find(|x| x.as_str() == s)
     }
 
     pub fn is_finished(self) -> bool {
-        matches!(self, JobState::Succeeded | JobState::Failed | JobState::Cancelled)
+        matches!(
+            self,
+            JobState::Succeeded | JobState::Failed | JobState::Cancelled
+        )
     }
 }
 
@@ -170,8 +181,14 @@ pub struct Claimed {
 /// How a run ended.
 #[derive(Debug, Clone)]
 pub enum Outcome {
-    Succeeded { report_json: String, timings: StageTimings },
-    Failed { error: Problem, timings: Option<StageTimings> },
+    Succeeded {
+        report_json: String,
+        timings: StageTimings,
+    },
+    Failed {
+        error: Problem,
+        timings: Option<StageTimings>,
+    },
     Cancelled,
 }
 
@@ -216,7 +233,11 @@ pub trait JobStore: Send + Sync {
     /// Takes the oldest queued job and marks it running.
     fn claim(&self) -> BoxFuture<'_, StoreResult<Option<Claimed>>>;
     /// Records a running job's progress (when given) and says whether a cancel was requested.
-    fn heartbeat(&self, id: String, progress: Option<JobProgress>) -> BoxFuture<'_, StoreResult<bool>>;
+    fn heartbeat(
+        &self,
+        id: String,
+        progress: Option<JobProgress>,
+    ) -> BoxFuture<'_, StoreResult<bool>>;
     /// Ends a running job.
     fn finish(&self, id: String, outcome: Outcome) -> BoxFuture<'_, StoreResult<()>>;
     /// Puts a running job back in the queue (an interrupted run at shutdown).
@@ -228,7 +249,11 @@ pub trait JobStore: Send + Sync {
     /// The report JSON of a succeeded job.
     fn result(&self, id: String) -> BoxFuture<'_, StoreResult<Option<String>>>;
     /// Jobs newest first, optionally in one state.
-    fn jobs(&self, state: Option<JobState>, limit: usize) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>>;
+    fn jobs(
+        &self,
+        state: Option<JobState>,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>>;
     fn counts(&self) -> BoxFuture<'_, StoreResult<QueueCounts>>;
     /// Deletes jobs, and their results, that finished before `before_ms`.
     fn sweep(&self, before_ms: i64) -> BoxFuture<'_, StoreResult<usize>>;

@@ -71,18 +71,25 @@ fn from_json<T: serde::de::DeserializeOwned>(text: Option<String>) -> Option<T> 
 }
 
 fn wire_name<T: Serialize>(v: &T) -> String {
-    serde_json::to_value(v).ok().and_then(|v| v.as_str().map(str::to_owned)).expect("a unit enum serialises to a string")
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .expect("a unit enum serialises to a string")
 }
 
 fn from_wire_name<T: serde::de::DeserializeOwned>(s: String) -> rusqlite::Result<T> {
-    serde_json::from_value(serde_json::Value::String(s)).map_err(|e| rusqlite::Error::FromSqlConversionFailure(0, rusqlite::types::Type::Text, Box::new(e)))
+    serde_json::from_value(serde_json::Value::String(s)).map_err(|e| {
+        rusqlite::Error::FromSqlConversionFailure(0, rusqlite::types::Type::Text, Box::new(e))
+    })
 }
 
 fn job_row(row: &Row<'_>) -> rusqlite::Result<JobRecord> {
     let state: String = row.get(1)?;
     Ok(JobRecord {
         id: row.get(0)?,
-        state: JobState::parse(&state).ok_or_else(|| rusqlite::Error::InvalidColumnType(1, state, rusqlite::types::Type::Text))?,
+        state: JobState::parse(&state).ok_or_else(|| {
+            rusqlite::Error::InvalidColumnType(1, state, rusqlite::types::Type::Text)
+        })?,
         summary: JobSummary {
             tire_id: row.get(2)?,
             tire_name: row.get(3)?,
@@ -103,7 +110,12 @@ fn job_row(row: &Row<'_>) -> rusqlite::Result<JobRecord> {
 }
 
 fn get_job(c: &Connection, id: &str) -> rusqlite::Result<Option<JobRecord>> {
-    c.query_row(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?1"), [id], job_row).optional()
+    c.query_row(
+        &format!("SELECT {JOB_COLUMNS} FROM jobs WHERE id = ?1"),
+        [id],
+        job_row,
+    )
+    .optional()
 }
 
 fn must_get(c: &Connection, id: &str) -> rusqlite::Result<JobRecord> {
@@ -113,20 +125,42 @@ fn must_get(c: &Connection, id: &str) -> rusqlite::Result<JobRecord> {
 impl SqliteStore {
     /// Opens (creating if needed) the database under `data_dir` and brings its schema up to date.
     pub fn open(data_dir: &Path) -> StoreResult<Self> {
-        std::fs::create_dir_all(data_dir).map_err(|e| err(format!("cannot create data directory {}: {e}", data_dir.display())))?;
+        std::fs::create_dir_all(data_dir).map_err(|e| {
+            err(format!(
+                "cannot create data directory {}: {e}",
+                data_dir.display()
+            ))
+        })?;
         let path = data_dir.join(DATABASE_FILE);
-        let mut conn = Connection::open(&path).map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
-        conn.busy_timeout(std::time::Duration::from_millis(200)).map_err(err)?;
+        let mut conn = Connection::open(&path)
+            .map_err(|e| err(format!("cannot open {}: {e}", path.display())))?;
+        conn.busy_timeout(std::time::Duration::from_millis(200))
+            .map_err(err)?;
         // Exclusive locking before WAL: the WAL index then lives in memory, and the
         // lock taken by the first write below is held for the connection's life.
-        let in_use = |e: rusqlite::Error| err(format!("{} is in use by another carcass process, or unreadable: {e}", path.display()));
-        conn.pragma_update(None, "locking_mode", "EXCLUSIVE").map_err(err)?;
-        conn.pragma_update(None, "journal_mode", "WAL").map_err(in_use)?;
-        conn.pragma_update(None, "synchronous", "NORMAL").map_err(err)?;
-        conn.pragma_update(None, "foreign_keys", "ON").map_err(err)?;
-        let version: usize = conn.pragma_query_value(None, "user_version", |r| r.get(0)).map_err(in_use)?;
+        let in_use = |e: rusqlite::Error| {
+            err(format!(
+                "{} is in use by another carcass process, or unreadable: {e}",
+                path.display()
+            ))
+        };
+        conn.pragma_update(None, "locking_mode", "EXCLUSIVE")
+            .map_err(err)?;
+        conn.pragma_update(None, "journal_mode", "WAL")
+            .map_err(in_use)?;
+        conn.pragma_update(None, "synchronous", "NORMAL")
+            .map_err(err)?;
+        conn.pragma_update(None, "foreign_keys", "ON")
+            .map_err(err)?;
+        let version: usize = conn
+            .pragma_query_value(None, "user_version", |r| r.get(0))
+            .map_err(in_use)?;
         if version > MIGRATIONS.len() {
-            return Err(err(format!("{} has schema version {version}, newer than this build knows ({})", path.display(), MIGRATIONS.len())));
+            return Err(err(format!(
+                "{} has schema version {version}, newer than this build knows ({})",
+                path.display(),
+                MIGRATIONS.len()
+            )));
         }
         let tx = conn.transaction().map_err(in_use)?;
         for (k, step) in MIGRATIONS.iter().enumerate().skip(version) {
@@ -134,13 +168,19 @@ impl SqliteStore {
             tx.pragma_update(None, "user_version", k + 1).map_err(err)?;
         }
         // An empty write takes the exclusive lock now even when there was nothing to migrate.
-        tx.execute("UPDATE jobs SET state = state WHERE 0", []).map_err(in_use)?;
+        tx.execute("UPDATE jobs SET state = state WHERE 0", [])
+            .map_err(in_use)?;
         tx.commit().map_err(in_use)?;
-        Ok(Self { conn: Arc::new(Mutex::new(conn)) })
+        Ok(Self {
+            conn: Arc::new(Mutex::new(conn)),
+        })
     }
 
     /// Runs `f` with the connection on the blocking pool.
-    fn call<T: Send + 'static>(&self, f: impl FnOnce(&mut Connection) -> rusqlite::Result<T> + Send + 'static) -> BoxFuture<'static, StoreResult<T>> {
+    fn call<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&mut Connection) -> rusqlite::Result<T> + Send + 'static,
+    ) -> BoxFuture<'static, StoreResult<T>> {
         let conn = Arc::clone(&self.conn);
         Box::pin(async move {
             tokio::task::spawn_blocking(move || {
@@ -157,7 +197,10 @@ impl SqliteStore {
 impl TireStore for SqliteStore {
     fn put_tire(&self, tire: TireRecord) -> BoxFuture<'_, StoreResult<bool>> {
         self.call(move |c| {
-            let n = c.execute("INSERT OR IGNORE INTO tires (id, spec, created_ms) VALUES (?1, ?2, ?3)", params![tire.id, tire.spec_json, tire.created_ms])?;
+            let n = c.execute(
+                "INSERT OR IGNORE INTO tires (id, spec, created_ms) VALUES (?1, ?2, ?3)",
+                params![tire.id, tire.spec_json, tire.created_ms],
+            )?;
             Ok(n == 1)
         })
     }
@@ -168,8 +211,15 @@ impl TireStore for SqliteStore {
 
     fn tires(&self) -> BoxFuture<'_, StoreResult<Vec<TireRecord>>> {
         self.call(|c| {
-            let mut st = c.prepare("SELECT id, spec, created_ms FROM tires ORDER BY created_ms, id")?;
-            let rows = st.query_map([], |r| Ok(TireRecord { id: r.get(0)?, spec_json: r.get(1)?, created_ms: r.get(2)? }))?;
+            let mut st =
+                c.prepare("SELECT id, spec, created_ms FROM tires ORDER BY created_ms, id")?;
+            let rows = st.query_map([], |r| {
+                Ok(TireRecord {
+                    id: r.get(0)?,
+                    spec_json: r.get(1)?,
+                    created_ms: r.get(2)?,
+                })
+            })?;
             rows.collect()
         })
     }
@@ -210,12 +260,25 @@ impl JobStore for SqliteStore {
         })
     }
 
-    fn heartbeat(&self, id: String, progress: Option<JobProgress>) -> BoxFuture<'_, StoreResult<bool>> {
+    fn heartbeat(
+        &self,
+        id: String,
+        progress: Option<JobProgress>,
+    ) -> BoxFuture<'_, StoreResult<bool>> {
         self.call(move |c| {
             if let Some(p) = progress {
-                c.execute("UPDATE jobs SET progress = ?2 WHERE id = ?1 AND state = 'running'", params![id, json(&p)])?;
+                c.execute(
+                    "UPDATE jobs SET progress = ?2 WHERE id = ?1 AND state = 'running'",
+                    params![id, json(&p)],
+                )?;
             }
-            let cancel: Option<bool> = c.query_row("SELECT cancel_requested FROM jobs WHERE id = ?1", [&id], |r| r.get(0)).optional()?;
+            let cancel: Option<bool> = c
+                .query_row(
+                    "SELECT cancel_requested FROM jobs WHERE id = ?1",
+                    [&id],
+                    |r| r.get(0),
+                )
+                .optional()?;
             Ok(cancel.unwrap_or(true))
         })
     }
@@ -296,10 +359,21 @@ impl JobStore for SqliteStore {
     }
 
     fn result(&self, id: String) -> BoxFuture<'_, StoreResult<Option<String>>> {
-        self.call(move |c| c.query_row("SELECT report FROM job_results WHERE job_id = ?1", [id], |r| r.get(0)).optional())
+        self.call(move |c| {
+            c.query_row(
+                "SELECT report FROM job_results WHERE job_id = ?1",
+                [id],
+                |r| r.get(0),
+            )
+            .optional()
+        })
     }
 
-    fn jobs(&self, state: Option<JobState>, limit: usize) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
+    fn jobs(
+        &self,
+        state: Option<JobState>,
+        limit: usize,
+    ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
         self.call(move |c| {
             let mut st = c.prepare(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE ?1 IS NULL OR state = ?1 ORDER BY created_ms DESC, id DESC LIMIT ?2"))?;
             let rows = st.query_map(params![state.map(JobState::as_str), limit], job_row)?;
@@ -316,7 +390,12 @@ impl JobStore for SqliteStore {
     }
 
     fn sweep(&self, before_ms: i64) -> BoxFuture<'_, StoreResult<usize>> {
-        self.call(move |c| c.execute("DELETE FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1", [before_ms]))
+        self.call(move |c| {
+            c.execute(
+                "DELETE FROM jobs WHERE finished_ms IS NOT NULL AND finished_ms < ?1",
+                [before_ms],
+            )
+        })
     }
 
     fn ping(&self) -> BoxFuture<'_, StoreResult<()>> {
@@ -332,12 +411,23 @@ mod tests {
         NewJob {
             id: id.into(),
             input_json: "{}".into(),
-            summary: JobSummary { tire_id: "t".into(), tire_name: None, n_phi: 61, n_xi: 180, route: RouteSpec::Fourier, detail: Detail::Summary },
+            summary: JobSummary {
+                tire_id: "t".into(),
+                tire_name: None,
+                n_phi: 61,
+                n_xi: 180,
+                route: RouteSpec::Fourier,
+                detail: Detail::Summary,
+            },
         }
     }
 
     fn temp_dir(name: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("carcass-store-{name}-{}-{}", std::process::id(), now_ms()));
+        let dir = std::env::temp_dir().join(format!(
+            "carcass-store-{name}-{}-{}",
+            std::process::id(),
+            now_ms()
+        ));
         let _ = std::fs::remove_dir_all(&dir);
         dir
     }
@@ -346,33 +436,103 @@ mod tests {
     async fn a_job_goes_through_its_states_and_survives_a_reopen() {
         let dir = temp_dir("states");
         let store = SqliteStore::open(&dir).unwrap();
-        assert!(matches!(store.submit(job("a"), 2).await.unwrap(), Submitted::Accepted(_)));
-        assert!(matches!(store.submit(job("b"), 2).await.unwrap(), Submitted::Accepted(_)));
-        assert!(matches!(store.submit(job("c"), 2).await.unwrap(), Submitted::Full));
+        assert!(matches!(
+            store.submit(job("a"), 2).await.unwrap(),
+            Submitted::Accepted(_)
+        ));
+        assert!(matches!(
+            store.submit(job("b"), 2).await.unwrap(),
+            Submitted::Accepted(_)
+        ));
+        assert!(matches!(
+            store.submit(job("c"), 2).await.unwrap(),
+            Submitted::Full
+        ));
         let claimed = store.claim().await.unwrap().unwrap();
-        assert_eq!((claimed.record.id.as_str(), claimed.record.state, claimed.record.attempts), ("a", JobState::Running, 1));
-        assert_eq!(store.counts().await.unwrap(), QueueCounts { queued: 1, running: 1 });
-        let p = JobProgress { stage: "sparse LU".into(), done: 2, total: 3 };
+        assert_eq!(
+            (
+                claimed.record.id.as_str(),
+                claimed.record.state,
+                claimed.record.attempts
+            ),
+            ("a", JobState::Running, 1)
+        );
+        assert_eq!(
+            store.counts().await.unwrap(),
+            QueueCounts {
+                queued: 1,
+                running: 1
+            }
+        );
+        let p = JobProgress {
+            stage: "sparse LU".into(),
+            done: 2,
+            total: 3,
+        };
         assert!(!store.heartbeat("a".into(), Some(p.clone())).await.unwrap());
-        assert_eq!(store.job("a".into()).await.unwrap().unwrap().progress, Some(p));
-        assert!(matches!(store.cancel("b".into()).await.unwrap(), CancelResult::Cancelled(j) if j.state == JobState::Cancelled));
+        assert_eq!(
+            store.job("a".into()).await.unwrap().unwrap().progress,
+            Some(p)
+        );
+        assert!(
+            matches!(store.cancel("b".into()).await.unwrap(), CancelResult::Cancelled(j) if j.state == JobState::Cancelled)
+        );
         drop(store);
 
         // A process that dies leaves "a" running; the next one requeues it.
         let store = SqliteStore::open(&dir).unwrap();
-        assert_eq!(store.recover(3).await.unwrap(), Recovered { requeued: 1, failed: 0, cancelled: 0 });
+        assert_eq!(
+            store.recover(3).await.unwrap(),
+            Recovered {
+                requeued: 1,
+                failed: 0,
+                cancelled: 0
+            }
+        );
         let again = store.claim().await.unwrap().unwrap();
         assert_eq!((again.record.id.as_str(), again.record.attempts), ("a", 2));
-        let timings = StageTimings { build_seconds: 1.0, ..StageTimings::default() };
-        store.finish("a".into(), Outcome::Succeeded { report_json: "{\"ok\":1}".into(), timings }).await.unwrap();
+        let timings = StageTimings {
+            build_seconds: 1.0,
+            ..StageTimings::default()
+        };
+        store
+            .finish(
+                "a".into(),
+                Outcome::Succeeded {
+                    report_json: "{\"ok\":1}".into(),
+                    timings,
+                },
+            )
+            .await
+            .unwrap();
         let done = store.job("a".into()).await.unwrap().unwrap();
-        assert_eq!((done.state, done.timings), (JobState::Succeeded, Some(timings)));
-        assert_eq!(store.result("a".into()).await.unwrap().as_deref(), Some("{\"ok\":1}"));
-        assert!(matches!(store.cancel("a".into()).await.unwrap(), CancelResult::Finished(_)));
-        assert_eq!(store.jobs(Some(JobState::Succeeded), 10).await.unwrap().len(), 1);
+        assert_eq!(
+            (done.state, done.timings),
+            (JobState::Succeeded, Some(timings))
+        );
+        assert_eq!(
+            store.result("a".into()).await.unwrap().as_deref(),
+            Some("{\"ok\":1}")
+        );
+        assert!(matches!(
+            store.cancel("a".into()).await.unwrap(),
+            CancelResult::Finished(_)
+        ));
+        assert_eq!(
+            store
+                .jobs(Some(JobState::Succeeded), 10)
+                .await
+                .unwrap()
+                .len(),
+            1
+        );
         assert_eq!(store.jobs(None, 10).await.unwrap().len(), 2);
         assert_eq!(store.sweep(now_ms() + 1).await.unwrap(), 2);
-        assert_eq!(store.result("a".into()).await.unwrap(), None, "results go with their job");
+        assert_eq!(
+            store.result("a".into()).await.unwrap(),
+            None,
+            "results go with their job"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -383,7 +543,10 @@ mod tests {
         let second = SqliteStore::open(&dir);
         assert!(second.is_err_and(|e| e.0.contains("in use")));
         drop(first);
-        assert!(SqliteStore::open(&dir).is_ok(), "free again once the first is closed");
+        assert!(
+            SqliteStore::open(&dir).is_ok(),
+            "free again once the first is closed"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

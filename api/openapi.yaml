@@ -1,0 +1,1852 @@
+openapi: 3.1.0
+info:
+  title: carcass
+  description: |-
+    Physics-based tire forces: a laminated thin-shell tire model solved by finite differences.
+
+    Errors are RFC 9457 problem details (`application/problem+json`). Their `type` is one of
+    `urn:carcass:problem:` followed by: `malformed-json` (400), `invalid-body`, `invalid-query`,
+    `invalid-spec`, `grid-too-large`, `unrestrained`, `singular` (422, with `field` naming the JSON
+    path or query parameter where one is to blame), `not-found` (404), `method-not-allowed` (405),
+    `conflict` (409), `body-too-large` (413), `unsupported-media-type` (415), `queue-full` (429, with
+    Retry-After), `internal` (500), `interrupted` (a job's error after repeated crashes),
+    `not-implemented` (501), `overloaded`, `shutting-down`, `not-ready` (503, with Retry-After),
+    `timeout` (504).
+
+    Every response carries `x-request-id` (the request's own, when it sent one), under which the
+    service logs.
+  license:
+    name: MIT OR Apache-2.0
+    identifier: MIT OR Apache-2.0
+  version: 0.1.0
+paths:
+  /healthz:
+    get:
+      tags:
+      - operations
+      summary: 'Liveness: the process answers.'
+      operationId: healthz
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+  /metrics:
+    get:
+      tags:
+      - operations
+      summary: Prometheus text exposition.
+      operationId: metrics
+      responses:
+        '200':
+          description: Prometheus text format
+          content:
+            text/plain:
+              schema:
+                type: string
+  /openapi.yaml:
+    get:
+      tags:
+      - operations
+      summary: This API's OpenAPI 3.1 description.
+      operationId: openapi
+      responses:
+        '200':
+          description: OpenAPI document
+          content:
+            application/yaml:
+              schema:
+                type: string
+  /readyz:
+    get:
+      tags:
+      - operations
+      summary: 'Readiness: the store answers and the service is not shutting down.'
+      operationId: readyz
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Readiness'
+        '503':
+          description: 'Not ready: shutting down, or the store does not answer'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: List jobs, newest first.
+      operationId: list_jobs
+      parameters:
+      - name: state
+        in: query
+        description: Only jobs in this state.
+        required: false
+        schema:
+          type: string
+          description: Where a job is in its life.
+          enum:
+          - queued
+          - running
+          - succeeded
+          - failed
+          - cancelled
+      - name: limit
+        in: query
+        description: Jobs to return, newest first, 1 to 1000 (default 100).
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '422':
+          description: Bad parameter
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - jobs
+      summary: Submit a full solve.
+      operationId: submit_job
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/JobRequest'
+        required: true
+      responses:
+        '202':
+          description: Queued; `Location` names the job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '400':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid request; `field` is the JSON path
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Queue full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Shutting down
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{id}:
+    get:
+      tags:
+      - jobs
+      summary: A job's status, progress and timings.
+      operationId: get_job
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '404':
+          description: No such job (or past its retention)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{id}/cancel:
+    post:
+      tags:
+      - jobs
+      summary: 'Cancel a job: a queued one at once, a running one at its next progress report.'
+      operationId: cancel_job
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: Cancelled (it was queued)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '202':
+          description: Cancel requested; the running solve stops at its next progress report
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Job'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Already finished
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{id}/result:
+    get:
+      tags:
+      - jobs
+      summary: The result of a succeeded job.
+      operationId: get_job_result
+      parameters:
+      - name: id
+        in: path
+        description: Job id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The solve report
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SolveReport'
+        '404':
+          description: No such job
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: 'Not succeeded (yet): queued, running, failed or cancelled'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires:
+    get:
+      tags:
+      - tires
+      summary: List tires, oldest first.
+      operationId: list_tires
+      parameters:
+      - name: limit
+        in: query
+        description: Items to return, 1 to 1000 (default 100).
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: offset
+        in: query
+        description: Items to skip (default 0).
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TireList'
+        '422':
+          description: Bad paging parameter
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - tires
+      summary: Store a tire spec.
+      operationId: create_tire
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TireSpec'
+        required: true
+      responses:
+        '200':
+          description: The same spec was stored already; the existing tire
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TireSummary'
+        '201':
+          description: Stored; `Location` names the tire
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TireSummary'
+        '400':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not a JSON content type
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid spec; `field` is the JSON path of the offending value
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}:
+    get:
+      tags:
+      - tires
+      summary: One tire, with its spec.
+      operationId: get_tire
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TireDetail'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - tires
+      summary: Delete a tire and drop its cached factorizations and reports. Jobs keep their own copy of the spec.
+      operationId: delete_tire
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      responses:
+        '204':
+          description: Deleted
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}/axle-force:
+    post:
+      tags:
+      - solves
+      summary: 'Axle forces for a pressure and a vertical load (not implemented yet: 501).'
+      operationId: post_axle_force
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/AxleForceRequest'
+        required: true
+      responses:
+        '200':
+          description: Axle forces (once the loaded-tire physics lands)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/AxleForceReport'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad field
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '501':
+          description: The loaded-tire physics is not implemented yet
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}/inflation:
+    get:
+      tags:
+      - solves
+      summary: Inflate a tire (query parameters; the form for curl and load tests).
+      operationId: get_inflation
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      - name: pressure
+        in: query
+        description: Inflation pressure in the tire's units (psi or Pa), positive.
+        required: true
+        schema:
+          type: number
+          format: double
+      - name: n_phi
+        in: query
+        description: Meridian nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: n_xi
+        in: query
+        description: Circumferential nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: route
+        in: query
+        required: false
+        schema:
+          type: string
+          description: 'Which way to solve: one banded system per harmonic, or the paper''s full grid.'
+          enum:
+          - fourier
+          - direct
+      - name: detail
+        in: query
+        required: false
+        schema:
+          type: string
+          description: How much of the solution to return.
+          enum:
+          - summary
+          - profile
+          - full
+      responses:
+        '200':
+          description: The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SolveReport'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad parameter, grid over the budget, or a physics error (unrestrained, singular)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '504':
+          description: Took longer than the request timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - solves
+      summary: Inflate a tire.
+      operationId: post_inflation
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/InflationRequest'
+        required: true
+      responses:
+        '200':
+          description: The solve report; `x-carcass-cache` and `x-carcass-report-cache` say what was cached
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SolveReport'
+        '400':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad field, grid over the budget, or a physics error (unrestrained, singular)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '504':
+          description: Took longer than the request timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}/plots:
+    get:
+      tags:
+      - plots
+      summary: The figures a tire's inflation can be drawn as.
+      operationId: list_plots
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      responses:
+        '200':
+          description: ''
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FigureList'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}/plots/{file}:
+    get:
+      tags:
+      - plots
+      summary: One figure of a tire's inflation, as SVG (cross-section, displacements, strains, forces, moments).
+      operationId: get_plot
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      - name: file
+        in: path
+        description: Figure name with `.svg`, e.g. `cross-section.svg`
+        required: true
+        schema:
+          type: string
+      - name: pressure
+        in: query
+        description: Inflation pressure in the tire's units, positive.
+        required: true
+        schema:
+          type: number
+          format: double
+      - name: n_phi
+        in: query
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: n_xi
+        in: query
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: route
+        in: query
+        required: false
+        schema:
+          type: string
+          description: 'Which way to solve: one banded system per harmonic, or the paper''s full grid.'
+          enum:
+          - fourier
+          - direct
+      responses:
+        '200':
+          description: An SVG document
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '404':
+          description: No such tire or figure
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad parameter
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+components:
+  schemas:
+    AxleForceReport:
+      type: object
+      description: The answer of an axle-force solve (the schema the loaded-tire physics will fill).
+      required:
+      - units
+      - pressure
+      - vertical_load
+      - vertical_deflection
+      - vertical_stiffness
+      - contact
+      - axle
+      properties:
+        axle:
+          $ref: '#/components/schemas/WrenchReport'
+          description: Force and moment the road exerts on the axle.
+        contact:
+          $ref: '#/components/schemas/ContactPatch'
+        pressure:
+          type: number
+          format: double
+        units:
+          $ref: '#/components/schemas/UnitLabels'
+        vertical_deflection:
+          type: number
+          format: double
+          description: Axle drop from the unloaded inflated tire to the loaded one.
+        vertical_load:
+          type: number
+          format: double
+        vertical_stiffness:
+          type: number
+          format: double
+          description: Vertical load over deflection at this load.
+    AxleForceRequest:
+      type: object
+      description: Axle forces of a tire inflated and pressed on a flat road.
+      required:
+      - pressure
+      - vertical_load
+      properties:
+        grid:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/GridSpec'
+        pressure:
+          type: number
+          format: double
+          description: Inflation pressure in the tire's units, positive.
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+        vertical_load:
+          type: number
+          format: double
+          description: Vertical load on the axle in the tire's force units, not negative.
+      additionalProperties: false
+    BeadReport:
+      type: object
+      description: 'A bead''s reaction on the shell: per unit circumferential length at xi = 0, and in total.'
+      required:
+      - meridional
+      - circumferential
+      - normal
+      - moment
+      - resultant
+      properties:
+        circumferential:
+          type: number
+          format: double
+        meridional:
+          type: number
+          format: double
+          description: Force per length along the meridian tangent at the bead.
+        moment:
+          type: number
+          format: double
+          description: Meridional moment per length.
+        normal:
+          type: number
+          format: double
+          description: Force per length along the outward normal.
+        resultant:
+          $ref: '#/components/schemas/WrenchReport'
+    Checks:
+      type: object
+      description: The checks every solution carries.
+      required:
+      - residual
+      - equilibrium_error
+      - applied
+      - residual_tolerance
+      - equilibrium_tolerance
+      - passed
+      properties:
+        applied:
+          $ref: '#/components/schemas/WrenchReport'
+        equilibrium_error:
+          type: number
+          format: double
+          description: '`|applied + reactions| / (|applied| + |reactions|)`.'
+        equilibrium_tolerance:
+          type: number
+          format: double
+        passed:
+          type: boolean
+          description: Both within tolerance.
+        residual:
+          type: number
+          format: double
+          description: '`|K q - f| / |f|` over the unsupported unknowns.'
+        residual_tolerance:
+          type: number
+          format: double
+    ComponentsSpec:
+      type: object
+      description: (meridional, circumferential, normal) components; absent ones are zero.
+      properties:
+        circumferential:
+          type: number
+          format: double
+        meridional:
+          type: number
+          format: double
+        normal:
+          type: number
+          format: double
+      additionalProperties: false
+    ContactPatch:
+      type: object
+      description: The contact patch on the road.
+      required:
+      - length
+      - width
+      - area
+      - peak_pressure
+      properties:
+        area:
+          type: number
+          format: double
+        length:
+          type: number
+          format: double
+        peak_pressure:
+          type: number
+          format: double
+        width:
+          type: number
+          format: double
+    CordRubberSpec:
+      type: object
+      description: Cord and rubber constants, combined by the Halpin-Tsai equations.
+      required:
+      - cord_modulus
+      - cord_poisson
+      - rubber_modulus
+      - rubber_poisson
+      - cord_volume_fraction
+      properties:
+        cord_modulus:
+          type: number
+          format: double
+        cord_poisson:
+          type: number
+          format: double
+        cord_volume_fraction:
+          type: number
+          format: double
+        rubber_modulus:
+          type: number
+          format: double
+        rubber_poisson:
+          type: number
+          format: double
+      additionalProperties: false
+    Detail:
+      type: string
+      description: How much of the solution to return.
+      enum:
+      - summary
+      - profile
+      - full
+    DirectionSpec:
+      type: string
+      enum:
+      - ccw
+      - cw
+    EachSupportSpec:
+      type: object
+      required:
+      - u
+      - v
+      - w
+      - rotation
+      properties:
+        rotation:
+          $ref: '#/components/schemas/FixitySpec'
+          description: The meridional rotation.
+        u:
+          $ref: '#/components/schemas/FixitySpec'
+        v:
+          $ref: '#/components/schemas/FixitySpec'
+        w:
+          $ref: '#/components/schemas/FixitySpec'
+      additionalProperties: false
+    EdgeLoadSpec:
+      type: object
+      description: A ring load along a bead, uniform around the circumference.
+      required:
+      - at
+      properties:
+        at:
+          $ref: '#/components/schemas/EndSpec'
+        force_per_length:
+          $ref: '#/components/schemas/ComponentsSpec'
+        moment_per_length:
+          type: number
+          format: double
+          description: Meridional bending moment per length (conjugate to the meridional rotation).
+      additionalProperties: false
+    EndSpec:
+      type: string
+      enum:
+      - start
+      - end
+    EndSupportSpec:
+      oneOf:
+      - $ref: '#/components/schemas/PresetSpec'
+      - $ref: '#/components/schemas/EachSupportSpec'
+      description: |-
+        A preset ("clamped": all fixed; "hinged": rotation free; "free") or each
+        degree of freedom "fixed" or "free".
+    FigureLink:
+      type: object
+      description: A figure of a tire's inflation.
+      required:
+      - name
+      - href
+      properties:
+        href:
+          type: string
+          description: The SVG; add `?pressure=` (and optionally n_phi, n_xi, route).
+        name:
+          type: string
+    FigureList:
+      type: object
+      required:
+      - figures
+      properties:
+        figures:
+          type: array
+          items:
+            $ref: '#/components/schemas/FigureLink'
+    FixitySpec:
+      type: string
+      enum:
+      - fixed
+      - free
+    FullGrid:
+      type: object
+      description: 'Every field on the whole grid: `fields[name][j][i]` at `xi_deg[j]`, `s[i]`.'
+      required:
+      - s
+      - xi_deg
+      - fields
+      properties:
+        fields:
+          type: object
+          additionalProperties:
+            type: array
+            items:
+              type: array
+              items:
+                type: number
+                format: double
+          propertyNames:
+            type: string
+        s:
+          type: array
+          items:
+            type: number
+            format: double
+        xi_deg:
+          type: array
+          items:
+            type: number
+            format: double
+    GridReport:
+      type: object
+      required:
+      - n_phi
+      - n_xi
+      properties:
+        n_phi:
+          type: integer
+          minimum: 0
+        n_xi:
+          type: integer
+          minimum: 0
+    GridSpec:
+      type: object
+      required:
+      - n_phi
+      - n_xi
+      properties:
+        n_phi:
+          type: integer
+          minimum: 0
+        n_xi:
+          type: integer
+          minimum: 0
+      additionalProperties: false
+    Health:
+      type: object
+      required:
+      - status
+      properties:
+        status:
+          type: string
+          description: '"ok".'
+    InflationRequest:
+      type: object
+      description: An inflation solve of a stored tire.
+      required:
+      - pressure
+      properties:
+        detail:
+          $ref: '#/components/schemas/Detail'
+        grid:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/GridSpec'
+            description: Grid of the solve; the tire's own when absent.
+        pressure:
+          type: number
+          format: double
+          description: Inflation pressure in the tire's units (psi or Pa), positive.
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+      additionalProperties: false
+    IsotropicSpec:
+      type: object
+      required:
+      - youngs_modulus
+      - poisson_ratio
+      - thickness
+      properties:
+        poisson_ratio:
+          type: number
+          format: double
+        thickness:
+          type: number
+          format: double
+        youngs_modulus:
+          type: number
+          format: double
+      additionalProperties: false
+    Job:
+      type: object
+      description: A job's status.
+      required:
+      - id
+      - state
+      - tire_id
+      - grid
+      - route
+      - detail
+      - attempts
+      - cancel_requested
+      - timings
+      - links
+      properties:
+        attempts:
+          type: integer
+          format: int32
+          description: Runs started; more than one when a restart interrupted a run.
+          minimum: 0
+        cancel_requested:
+          type: boolean
+        detail:
+          $ref: '#/components/schemas/Detail'
+        error:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Problem'
+            description: Why a failed job failed.
+        grid:
+          $ref: '#/components/schemas/GridSpec'
+        id:
+          type: string
+        links:
+          $ref: '#/components/schemas/JobLinks'
+        progress:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/JobProgress'
+            description: The latest progress of a running job.
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+        state:
+          $ref: '#/components/schemas/JobState'
+        timings:
+          $ref: '#/components/schemas/JobTimings'
+        tire_id:
+          type: string
+          description: Content id of the job's spec.
+        tire_name:
+          type:
+          - string
+          - 'null'
+    JobLinks:
+      type: object
+      required:
+      - self
+      - result
+      - cancel
+      properties:
+        cancel:
+          type: string
+        result:
+          type: string
+        self:
+          type: string
+    JobList:
+      type: object
+      required:
+      - jobs
+      properties:
+        jobs:
+          type: array
+          items:
+            $ref: '#/components/schemas/Job'
+    JobProgress:
+      type: object
+      description: The last progress a running job reported.
+      required:
+      - stage
+      - done
+      - total
+      properties:
+        done:
+          type: integer
+          format: int64
+          description: Units of the stage done.
+          minimum: 0
+        stage:
+          type: string
+          description: Solver stage, e.g. "factorize harmonics" or "sparse LU".
+        total:
+          type: integer
+          format: int64
+          description: Units of the stage in all.
+          minimum: 0
+    JobRequest:
+      type: object
+      description: A full solve to run in the background.
+      required:
+      - spec
+      properties:
+        detail:
+          $ref: '#/components/schemas/Detail'
+        grid:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/GridSpec'
+            description: Grid of the solve; the spec's own when absent.
+        loads:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LoadsSpec'
+            description: Loads of the solve; the spec's own when absent.
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+        spec:
+          $ref: '#/components/schemas/TireSpec'
+      additionalProperties: false
+    JobState:
+      type: string
+      description: Where a job is in its life.
+      enum:
+      - queued
+      - running
+      - succeeded
+      - failed
+      - cancelled
+    JobTimings:
+      type: object
+      description: When things happened, and how long they took.
+      required:
+      - queued_at
+      properties:
+        finished_at:
+          type:
+          - string
+          - 'null'
+        queued_at:
+          type: string
+          description: RFC 3339.
+        run_seconds:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: From the latest start to the finish (to now while running).
+        stages:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/StageTimings'
+            description: Solver stages of a finished run.
+        started_at:
+          type:
+          - string
+          - 'null'
+          description: Start of the latest attempt.
+        wait_seconds:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: From submission to the latest start (to now while queued).
+    LaminaSpec:
+      type: object
+      required:
+      - e1
+      - e2
+      - g12
+      - nu12
+      properties:
+        e1:
+          type: number
+          format: double
+        e2:
+          type: number
+          format: double
+        g12:
+          type: number
+          format: double
+        nu12:
+          type: number
+          format: double
+      additionalProperties: false
+    LoadsSpec:
+      type: object
+      properties:
+        edge:
+          type: array
+          items:
+            $ref: '#/components/schemas/EdgeLoadSpec'
+        patch:
+          type: array
+          items:
+            $ref: '#/components/schemas/PatchLoadSpec'
+        point:
+          type: array
+          items:
+            $ref: '#/components/schemas/PointLoadSpec'
+        pressure:
+          type: number
+          format: double
+          description: Inflation pressure.
+        spin:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/SpinSpec'
+      additionalProperties: false
+    MeridianSpec:
+      oneOf:
+      - type: object
+        required:
+        - chain
+        properties:
+          chain:
+            type: object
+            required:
+            - start
+            - segments
+            properties:
+              segments:
+                type: array
+                items:
+                  $ref: '#/components/schemas/SegmentSpec'
+              start:
+                type: array
+                items:
+                  type: number
+                  format: double
+                description: (r, z) of the start bead.
+      - type: object
+        required:
+        - spline
+        properties:
+          spline:
+            type: object
+            required:
+            - points
+            properties:
+              points:
+                type: array
+                items:
+                  type: array
+                  items:
+                    type: number
+                    format: double
+                description: (r, z) points from the start bead to the end bead.
+      description: 'The meridian: a chain of lines and arcs, or a spline through points.'
+    PatchLoadSpec:
+      type: object
+      description: A uniform traction (force per area) over s in [a, b], xi in [c, d] degrees.
+      required:
+      - s
+      - xi_deg
+      - traction
+      properties:
+        s:
+          type: array
+          items:
+            type: number
+            format: double
+        traction:
+          $ref: '#/components/schemas/ComponentsSpec'
+        xi_deg:
+          type: array
+          items:
+            type: number
+            format: double
+      additionalProperties: false
+    Peak:
+      type: object
+      description: The largest magnitude of a field, with its sign and place.
+      required:
+      - value
+      - s
+      - xi_deg
+      properties:
+        s:
+          type: number
+          format: double
+          description: Arc length from the start bead.
+        value:
+          type: number
+          format: double
+        xi_deg:
+          type: number
+          format: double
+    PlySpec:
+      type: object
+      description: 'One ply: give exactly one of `lamina` and `cord_rubber`.'
+      required:
+      - angle_from_meridian_deg
+      - thickness
+      properties:
+        angle_from_meridian_deg:
+          type: number
+          format: double
+          description: Cord angle from the meridian direction toward increasing xi, degrees.
+        cord_rubber:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/CordRubberSpec'
+        lamina:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LaminaSpec'
+        thickness:
+          type: number
+          format: double
+      additionalProperties: false
+    PointLoadSpec:
+      type: object
+      description: A concentrated force at (s, xi).
+      required:
+      - s
+      - xi_deg
+      - force
+      properties:
+        force:
+          $ref: '#/components/schemas/ComponentsSpec'
+        s:
+          type: number
+          format: double
+          description: Arc length from the start bead.
+        xi_deg:
+          type: number
+          format: double
+      additionalProperties: false
+    PresetSpec:
+      type: string
+      enum:
+      - clamped
+      - hinged
+      - free
+    Problem:
+      type: object
+      description: An RFC 9457 problem document.
+      required:
+      - type
+      - title
+      - status
+      - detail
+      properties:
+        detail:
+          type: string
+          description: What went wrong this time, in words a user can act on.
+        field:
+          type:
+          - string
+          - 'null'
+          description: |-
+            JSON path of the offending field of the request body (e.g.
+            `laminate[0].abd`), or the name of the offending query parameter.
+        status:
+          type: integer
+          format: int32
+          description: The HTTP status code.
+          minimum: 0
+        title:
+          type: string
+          description: Short summary of the kind of problem, the same for every occurrence.
+        type:
+          type: string
+          description: Kind of problem, a URN such as `urn:carcass:problem:invalid-spec`.
+    Profile:
+      type: object
+      description: Every field along the meridian at one angle.
+      required:
+      - xi_deg
+      - s
+      - r
+      - z
+      - fields
+      properties:
+        fields:
+          type: object
+          description: Field name to nodal values (see `QUANTITIES`).
+          additionalProperties:
+            type: array
+            items:
+              type: number
+              format: double
+          propertyNames:
+            type: string
+        r:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Undeformed mid-surface.
+        s:
+          type: array
+          items:
+            type: number
+            format: double
+        xi_deg:
+          type: number
+          format: double
+        z:
+          type: array
+          items:
+            type: number
+            format: double
+    Readiness:
+      type: object
+      required:
+      - status
+      - queued_jobs
+      - running_jobs
+      - tires
+      properties:
+        queued_jobs:
+          type: integer
+          format: int64
+          description: Jobs queued, not yet running.
+          minimum: 0
+        running_jobs:
+          type: integer
+          format: int64
+          minimum: 0
+        status:
+          type: string
+          description: '"ready".'
+        tires:
+          type: integer
+          minimum: 0
+    RegionSpec:
+      type: object
+      description: |-
+        A laminate over `[from, to)` of the normalised meridian arc length. Give exactly
+        one of `abd`, `isotropic`, `plies`.
+      required:
+      - from
+      - to
+      properties:
+        abd:
+          type:
+          - array
+          - 'null'
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: The 6x6 ABD matrix, rows (N_phi, N_xi, N_phixi, M_phi, M_xi, M_phixi).
+        from:
+          type: number
+          format: double
+        isotropic:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/IsotropicSpec'
+        plies:
+          type:
+          - array
+          - 'null'
+          items:
+            $ref: '#/components/schemas/PlySpec'
+          description: Plies from the inner surface outward.
+        to:
+          type: number
+          format: double
+      additionalProperties: false
+    RouteSpec:
+      type: string
+      description: 'Which way to solve: one banded system per harmonic, or the paper''s full grid.'
+      enum:
+      - fourier
+      - direct
+    SegmentSpec:
+      oneOf:
+      - type: object
+        required:
+        - line
+        properties:
+          line:
+            type: object
+            required:
+            - to
+            properties:
+              to:
+                type: array
+                items:
+                  type: number
+                  format: double
+      - type: object
+        required:
+        - arc
+        properties:
+          arc:
+            type: object
+            required:
+            - to
+            - center
+            properties:
+              center:
+                type: array
+                items:
+                  type: number
+                  format: double
+              direction:
+                oneOf:
+                - type: 'null'
+                - $ref: '#/components/schemas/DirectionSpec'
+                  description: |-
+                    "ccw" or "cw" in the (r right, z up) plane; inferred from tangent
+                    continuity when absent (required for a first segment).
+              to:
+                type: array
+                items:
+                  type: number
+                  format: double
+      description: One segment, starting where the previous one ends.
+    SolveReport:
+      type: object
+      description: The answer to a solve.
+      required:
+      - units
+      - grid
+      - route
+      - pressure
+      - summary
+      - checks
+      - validity
+      properties:
+        checks:
+          $ref: '#/components/schemas/Checks'
+        full:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/FullGrid'
+        grid:
+          $ref: '#/components/schemas/GridReport'
+        pressure:
+          type: number
+          format: double
+        profile:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Profile'
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+        summary:
+          $ref: '#/components/schemas/Summary'
+        units:
+          $ref: '#/components/schemas/UnitLabels'
+        validity:
+          $ref: '#/components/schemas/Validity'
+    SpinSpec:
+      type: object
+      description: 'Steady spin: centrifugal load `areal_density * speed^2 * r`, radial.'
+      required:
+      - speed_rad_s
+      - areal_density
+      properties:
+        areal_density:
+          type: number
+          format: double
+          description: lbm/in^2 (inch-pound) or kg/m^2 (SI).
+        speed_rad_s:
+          type: number
+          format: double
+      additionalProperties: false
+    StageTimings:
+      type: object
+      description: How long each stage of a finished solve took.
+      required:
+      - build_seconds
+      - solve_seconds
+      - report_seconds
+      - cached_factorization
+      properties:
+        build_seconds:
+          type: number
+          format: double
+          description: Assembly and factorization (zero when the factorization came from the cache).
+        cached_factorization:
+          type: boolean
+          description: The factorization was taken from the request path's cache.
+        report_seconds:
+          type: number
+          format: double
+          description: Building and serialising the report.
+        solve_seconds:
+          type: number
+          format: double
+          description: Back-substitution and post-processing.
+    Summary:
+      type: object
+      required:
+      - crown_growth
+      - section_width_growth
+      - peaks
+      - start_bead
+      - end_bead
+      properties:
+        crown_growth:
+          type: number
+          format: double
+          description: Radial displacement of the crown (the node farthest from the axis) at xi = 0.
+        end_bead:
+          $ref: '#/components/schemas/BeadReport'
+        peaks:
+          type: object
+          description: |-
+            Peak strains and resultants by field name (eps_phi, eps_xi, gamma_phixi,
+            k_phi, n_phi, n_xi, n_phixi, m_phi, m_xi, w, ...).
+          additionalProperties:
+            $ref: '#/components/schemas/Peak'
+          propertyNames:
+            type: string
+        section_width_growth:
+          type: number
+          format: double
+          description: Change of the mid-surface section width at xi = 0.
+        start_bead:
+          $ref: '#/components/schemas/BeadReport'
+    SupportsSpec:
+      type: object
+      required:
+      - start
+      - end
+      properties:
+        end:
+          $ref: '#/components/schemas/EndSupportSpec'
+        start:
+          $ref: '#/components/schemas/EndSupportSpec'
+      additionalProperties: false
+    TireDetail:
+      allOf:
+      - $ref: '#/components/schemas/TireSummary'
+      - type: object
+        required:
+        - spec
+        properties:
+          spec:
+            $ref: '#/components/schemas/TireSpec'
+      description: A tire and its spec.
+    TireLinks:
+      type: object
+      description: Links from a tire.
+      required:
+      - self
+      - inflation
+      - plots
+      properties:
+        inflation:
+          type: string
+          description: GET with `?pressure=`, or POST an `InflationRequest`.
+        plots:
+          type: string
+        self:
+          type: string
+    TireList:
+      type: object
+      required:
+      - tires
+      - total
+      properties:
+        tires:
+          type: array
+          items:
+            $ref: '#/components/schemas/TireSummary'
+        total:
+          type: integer
+          description: Tires stored in all, beyond this page too.
+          minimum: 0
+    TireSpec:
+      type: object
+      description: A complete tire spec.
+      required:
+      - units
+      - meridian
+      - laminate
+      - supports
+      properties:
+        grid:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/GridSpec'
+            description: Default grid for solves of this tire; the paper's 61 x 180 when absent.
+        laminate:
+          type: array
+          items:
+            $ref: '#/components/schemas/RegionSpec'
+          description: Laminates by meridian region, tiling [0, 1] of the normalised arc length.
+        loads:
+          $ref: '#/components/schemas/LoadsSpec'
+        meridian:
+          $ref: '#/components/schemas/MeridianSpec'
+        name:
+          type:
+          - string
+          - 'null'
+          description: Free text.
+        notes:
+          type: array
+          items:
+            type: string
+          description: 'Free text: sources and assumptions behind the numbers.'
+        supports:
+          $ref: '#/components/schemas/SupportsSpec'
+        units:
+          $ref: '#/components/schemas/UnitsSpec'
+      additionalProperties: false
+    TireSummary:
+      type: object
+      description: A tire, without its spec.
+      required:
+      - id
+      - units
+      - grid
+      - created_at
+      - links
+      properties:
+        created_at:
+          type: string
+          description: RFC 3339.
+        grid:
+          $ref: '#/components/schemas/GridSpec'
+          description: The grid solves use unless a request names one.
+        id:
+          type: string
+          description: Content address of the spec (32 hex digits).
+        links:
+          $ref: '#/components/schemas/TireLinks'
+        name:
+          type:
+          - string
+          - 'null'
+        units:
+          $ref: '#/components/schemas/UnitsSpec'
+    UnitLabels:
+      type: object
+      required:
+      - system
+      - length
+      - force
+      - pressure
+      - force_per_length
+      - moment_per_length
+      - moment
+      properties:
+        force:
+          type: string
+        force_per_length:
+          type: string
+        length:
+          type: string
+        moment:
+          type: string
+        moment_per_length:
+          type: string
+        pressure:
+          type: string
+        system:
+          type: string
+    UnitsSpec:
+      type: string
+      enum:
+      - inch-pound
+      - SI
+    Validity:
+      type: object
+      description: Whether the answer stays where the linear theory holds.
+      required:
+      - small_strain
+      - max_strain
+      - max_rotation_deg
+      - strain_limit
+      - rotation_limit_deg
+      properties:
+        max_rotation_deg:
+          type: number
+          format: double
+          description: Largest |meridional rotation| anywhere, degrees.
+        max_strain:
+          type: number
+          format: double
+          description: Largest |membrane strain| anywhere.
+        rotation_limit_deg:
+          type: number
+          format: double
+        small_strain:
+          type: boolean
+        strain_limit:
+          type: number
+          format: double
+        warning:
+          type:
+          - string
+          - 'null'
+          description: Plain words for a user when the answer leaves the range.
+    WrenchReport:
+      type: object
+      description: Force and moment about the origin; x, y across the axis (x at xi = 0), z along it.
+      required:
+      - force
+      - moment
+      properties:
+        force:
+          type: array
+          items:
+            type: number
+            format: double
+        moment:
+          type: array
+          items:
+            type: number
+            format: double
+tags:
+- name: tires
+  description: Tire specs, content-addressed
+- name: solves
+  description: Synchronous solves of a stored tire
+- name: plots
+  description: The solver's figures as SVG
+- name: jobs
+  description: Full solves in the background, persisted
+- name: operations
+  description: Probes, metrics, this document
