@@ -193,3 +193,107 @@ pub fn write_outputs(dir: &std::path::Path, system: &System, sol: &Solution, uni
     }
     Ok(())
 }
+
+/// Arguments of `carcass load`.
+#[derive(Debug, clap::Args)]
+pub struct LoadArgs {
+    /// Tire spec (JSON).
+    pub spec: PathBuf,
+    /// Inflation pressure in the spec's units (default: the spec's loads.pressure).
+    #[arg(long)]
+    pub pressure: Option<f64>,
+    /// Vertical loads, comma-separated (each a separate answer).
+    #[arg(long, value_delimiter = ',', conflicts_with = "deflection", required_unless_present = "deflection")]
+    pub load: Vec<f64>,
+    /// Deflections from the inflated free shape, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub deflection: Vec<f64>,
+    /// Largest deflection the contact window must cover (default: 1.25 x the largest deflection asked, or 15% of the section height for loads).
+    #[arg(long)]
+    pub max_deflection: Option<f64>,
+    /// Distance from the mid-surface out to the contact surface.
+    #[arg(long, default_value_t = 0.0)]
+    pub tread_offset: f64,
+    #[arg(long)]
+    pub grid: Option<String>,
+    #[arg(long, value_enum, default_value = "fourier")]
+    pub route: RouteArg,
+    /// Directory for the report (JSON) and plots (SVG) of the last answer.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the answers as JSON (the service's schema).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Default contact window when only loads are given: 15% of the section height.
+pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
+    let m = &tire.meridian;
+    let n = 200;
+    let rs: Vec<f64> = (0..=n).map(|k| m.at(m.length() * k as f64 / n as f64).r).collect();
+    let hi = rs.iter().cloned().fold(f64::MIN, f64::max);
+    let lo = rs.iter().cloned().fold(f64::MAX, f64::min);
+    0.15 * (hi - lo)
+}
+
+pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
+    use crate::core::contact::{Drive, RoadContact};
+    use crate::report::AxleReport;
+    let bytes = std::fs::read(&args.spec).with_context(|| format!("reading {}", args.spec.display()))?;
+    let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
+    let tire = spec.validate().map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
+    let pressure = args.pressure.unwrap_or(tire.loads.pressure);
+    let grid = match &args.grid {
+        Some(g) => parse_grid(g)?,
+        None => spec.grid()?,
+    };
+    let route: Route = match args.route {
+        RouteArg::Fourier => RouteSpec::Fourier,
+        RouteArg::Direct => RouteSpec::Direct,
+    }
+    .into();
+    let drives: Vec<Drive> = if args.deflection.is_empty() { args.load.iter().map(|&f| Drive::Load(f)).collect() } else { args.deflection.iter().map(|&d| Drive::Deflection(d)).collect() };
+    let window = args.max_deflection.unwrap_or_else(|| {
+        let asked = args.deflection.iter().cloned().fold(0.0, f64::max);
+        if asked > 0.0 { 1.25 * asked } else { default_window(&tire) }
+    });
+    let t0 = Instant::now();
+    let rc = RoadContact::build(&tire, grid, route, pressure, args.tread_offset, window, &mut Silent)?;
+    let t_build = t0.elapsed();
+    let mut reports = Vec::new();
+    let mut last = None;
+    for d in drives {
+        let t = Instant::now();
+        let c = rc.solve(d)?;
+        let r = AxleReport::new(&rc, &c, tire.units, Detail::Summary);
+        reports.push((r, t.elapsed()));
+        last = Some(c);
+    }
+    if args.json {
+        let list: Vec<&AxleReport> = reports.iter().map(|(r, _)| r).collect();
+        println!("{}", serde_json::to_string_pretty(&list)?);
+    } else {
+        let u = tire.units;
+        println!("{} at {} {}: grid {} x {}, prestressed factorization and contact window {:.1} ms", spec.name.as_deref().unwrap_or("(unnamed tire)"), pressure, u.pressure(), grid.n_phi, grid.n_xi, 1e3 * t_build.as_secs_f64());
+        println!("  {:>10} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>6} {:>8}", format!("Fz [{}]", u.force()), format!("defl [{}]", u.length()), "k [F/L]", "area", "length", "width", "p_mean", "p/p_infl", "nodes", "ms");
+        for (r, t) in &reports {
+            println!(
+                "  {:>10.1} {:>10.4} {:>10.1} {:>10.3} {:>9.3} {:>9.3} {:>9.1} {:>10.2} {:>6} {:>8.2}{}",
+                r.load, r.deflection, r.vertical_stiffness, r.patch.area, r.patch.length, r.patch.width, r.patch.mean_pressure, r.validity.contact_to_inflation_pressure, r.patch.nodes, 1e3 * t.as_secs_f64(),
+                if r.checks.passed { "" } else { "  CHECKS FAILED" }
+            );
+        }
+        println!("  axes: {}", crate::report::AXES);
+        if let Some((r, _)) = reports.last() {
+            println!("  note: {}", r.validity.statement);
+        }
+    }
+    if let (Some(dir), Some(c)) = (&args.out, &last) {
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(dir.join("axle.json"), serde_json::to_vec_pretty(&AxleReport::new(&rc, c, tire.units, Detail::Profile))?)?;
+        for (name, svg) in crate::figures::loaded_figures(&rc, c, tire.units) {
+            std::fs::write(dir.join(format!("{name}.svg")), svg)?;
+        }
+    }
+    Ok(())
+}

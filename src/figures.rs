@@ -86,3 +86,70 @@ mod tests {
         assert_eq!(magnification(0.003, 10.0), 200.0);
     }
 }
+
+/// Figure names in the order [`loaded_figures`] returns them.
+pub const LOADED_FIGURES: [&str; 2] = ["contact-patch", "loaded-cross-section"];
+
+/// The contact-pressure map in the road plane and the loaded cross-section through
+/// the patch, as (name, SVG document).
+pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::contact::Contact, units: Units) -> Vec<(&'static str, String)> {
+    use crate::plot::{render_heatmap, Heatmap};
+    let mesh = &rc.system.mesh;
+    let len = units.length();
+    // Rows: meridian nodes of the window (W y = -z); columns: stations (W x along the road).
+    let mut rows: Vec<usize> = rc.candidates.iter().map(|k| k.i).collect();
+    rows.sort_unstable();
+    rows.dedup();
+    let n_xi = mesh.grid.n_xi;
+    let mut cols: Vec<i64> = rc.candidates.iter().map(|k| if k.j > n_xi / 2 { k.j as i64 - n_xi as i64 } else { k.j as i64 }).collect();
+    cols.sort_unstable();
+    cols.dedup();
+    let x: Vec<f64> = cols.iter().map(|&j| rc.free_radius * (mesh.circ.dxi * j as f64).sin()).collect();
+    // Heatmap rows must increase: W y = -z, so walk the nodes from the end bead side.
+    let y: Vec<f64> = rows.iter().rev().map(|&i| -mesh.nodes[i].z).collect();
+    let mut values = vec![vec![f64::NAN; x.len()]; y.len()];
+    for (k, f) in rc.candidates.iter().zip(&c.forces) {
+        if *f <= 0.0 {
+            continue;
+        }
+        let jj = if k.j > n_xi / 2 { k.j as i64 - n_xi as i64 } else { k.j as i64 };
+        let col = cols.binary_search(&jj).expect("column");
+        let row = rows.len() - 1 - rows.binary_search(&k.i).expect("row");
+        values[row][col] = f / k.area;
+    }
+    let map = Heatmap {
+        title: format!("Contact pressure, load {:.0} {}, deflection {:.3} {len}", c.load, units.force(), c.deflection),
+        x_label: format!("x forward [{len}]"),
+        y_label: format!("y left [{len}]"),
+        x,
+        y,
+        values,
+        unit: units.pressure().to_string(),
+        outline: Vec::new(),
+        equal_aspect: true,
+    };
+    let inc = c.increment.clone().with_fields(&rc.system);
+    let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
+    let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
+    let (ur0, uz0) = (rc.inflation.profile("u_r", 0.0), rc.inflation.profile("u_z", 0.0));
+    let (ur1, uz1) = (inc.profile("u_r", 0.0), inc.profile("u_z", 0.0));
+    let add = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x + y).collect::<Vec<f64>>();
+    let (ri, zi) = (add(&r, &ur0), add(&z, &uz0));
+    let (rl, zl) = (add(&ri, &ur1), add(&zi, &uz1));
+    let road = rc.free_radius - c.deflection;
+    let zmin = z.iter().cloned().fold(f64::MAX, f64::min) - 0.5;
+    let zmax = z.iter().cloned().fold(f64::MIN, f64::max) + 0.5;
+    let cross = Chart {
+        title: "Loaded cross-section through the patch (xi = 0)".into(),
+        x_label: format!("axial position z [{len}]"),
+        y_label: format!("radius r [{len}]"),
+        series: vec![
+            series("unloaded", &z, &r, LineStyle::Dashed),
+            series("inflated", &zi, &ri, LineStyle::Solid),
+            series("loaded", &zl, &rl, LineStyle::Solid),
+            series("road", &[zmin, zmax], &[road, road], LineStyle::Dashed),
+        ],
+        equal_aspect: true,
+    };
+    vec![("contact-patch", render_heatmap(&map, WIDTH, HEIGHT)), ("loaded-cross-section", render(&cross, WIDTH, HEIGHT))]
+}

@@ -13,10 +13,13 @@ struct Cli {
 enum Command {
     /// Solve one tire spec and print a summary (or JSON), optionally writing fields and plots.
     Solve(carcass::cli::SolveArgs),
+    /// Press an inflated tire on a flat road: axle forces, contact patch, stiffness.
+    Load(carcass::cli::LoadArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Solve(args) => carcass::cli::run(args),
+        Command::Load(args) => carcass::cli::run_load(args),
     }
 }
