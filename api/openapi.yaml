@@ -412,11 +412,11 @@ paths:
         required: true
       responses:
         '200':
-          description: Axle forces (once the loaded-tire physics lands)
+          description: Axle forces (the schema of the loaded-tire answer; served once the service wires that physics)
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/AxleForceReport'
+                $ref: '#/components/schemas/AxleReport'
         '404':
           description: No such tire
           content:
@@ -674,39 +674,36 @@ paths:
                 $ref: '#/components/schemas/Problem'
 components:
   schemas:
-    AxleForceReport:
+    AxleChecks:
       type: object
-      description: The answer of an axle-force solve (the schema the loaded-tire physics will fill).
       required:
-      - units
-      - pressure
-      - vertical_load
-      - vertical_deflection
-      - vertical_stiffness
-      - contact
-      - axle
+      - residual
+      - equilibrium_error
+      - force_balance_error
+      - min_contact_force
+      - max_penetration
+      - passed
       properties:
-        axle:
-          $ref: '#/components/schemas/WrenchReport'
-          description: Force and moment the road exerts on the axle.
-        contact:
-          $ref: '#/components/schemas/ContactPatch'
-        pressure:
+        equilibrium_error:
           type: number
           format: double
-        units:
-          $ref: '#/components/schemas/UnitLabels'
-        vertical_deflection:
+        force_balance_error:
           type: number
           format: double
-          description: Axle drop from the unloaded inflated tire to the loaded one.
-        vertical_load:
+          description: '|axle force - contact force| / contact force.'
+        max_penetration:
           type: number
           format: double
-        vertical_stiffness:
+          description: Largest penetration of a candidate node into the road (zero or round-off).
+        min_contact_force:
           type: number
           format: double
-          description: Vertical load over deflection at this load.
+          description: Largest contact force found negative (zero when unilateral holds) over the load.
+        passed:
+          type: boolean
+        residual:
+          type: number
+          format: double
     AxleForceRequest:
       type: object
       description: Axle forces of a tire inflated and pressed on a flat road.
@@ -729,6 +726,71 @@ components:
           format: double
           description: Vertical load on the axle in the tire's force units, not negative.
       additionalProperties: false
+    AxleReport:
+      type: object
+      description: The answer to an axle-force request.
+      required:
+      - units
+      - grid
+      - route
+      - pressure
+      - axes
+      - load
+      - deflection
+      - loaded_radius
+      - free_radius
+      - vertical_stiffness
+      - wheel_centre
+      - contact_point
+      - patch
+      - checks
+      - validity
+      properties:
+        axes:
+          type: string
+        checks:
+          $ref: '#/components/schemas/AxleChecks'
+        contact_point:
+          $ref: '#/components/schemas/IsoWrench'
+        deflection:
+          type: number
+          format: double
+        free_radius:
+          type: number
+          format: double
+        grid:
+          $ref: '#/components/schemas/GridReport'
+        load:
+          type: number
+          format: double
+          description: |-
+            Vertical load carried (Fz), deflection from the inflated free shape, and the
+            loaded radius (wheel centre to road).
+        loaded_radius:
+          type: number
+          format: double
+        patch:
+          $ref: '#/components/schemas/PatchReport'
+        pressure:
+          type: number
+          format: double
+        profile:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Profile'
+            description: Loaded fields along the meridian through the patch (inflation plus road load).
+        route:
+          $ref: '#/components/schemas/RouteSpec'
+        units:
+          $ref: '#/components/schemas/UnitLabels'
+        validity:
+          $ref: '#/components/schemas/LoadedValidity'
+        vertical_stiffness:
+          type: number
+          format: double
+          description: dFz/d deflection at this state.
+        wheel_centre:
+          $ref: '#/components/schemas/IsoWrench'
     BeadReport:
       type: object
       description: 'A bead''s reaction on the shell: per unit circumferential length at xi = 0, and in total.'
@@ -800,27 +862,6 @@ components:
           type: number
           format: double
       additionalProperties: false
-    ContactPatch:
-      type: object
-      description: The contact patch on the road.
-      required:
-      - length
-      - width
-      - area
-      - peak_pressure
-      properties:
-        area:
-          type: number
-          format: double
-        length:
-          type: number
-          format: double
-        peak_pressure:
-          type: number
-          format: double
-        width:
-          type: number
-          format: double
     CordRubberSpec:
       type: object
       description: Cord and rubber constants, combined by the Halpin-Tsai equations.
@@ -1012,6 +1053,25 @@ components:
         route:
           $ref: '#/components/schemas/RouteSpec'
       additionalProperties: false
+    IsoWrench:
+      type: object
+      description: Force and moment in ISO/TYDEX axes.
+      required:
+      - force
+      - moment
+      properties:
+        force:
+          type: array
+          items:
+            type: number
+            format: double
+          description: '[Fx, Fy, Fz].'
+        moment:
+          type: array
+          items:
+            type: number
+            format: double
+          description: '[Mx, My, Mz].'
     IsotropicSpec:
       type: object
       required:
@@ -1213,6 +1273,21 @@ components:
           type: number
           format: double
       additionalProperties: false
+    LoadedValidity:
+      type: object
+      description: Where this linearised answer stands against a real tire.
+      required:
+      - contact_to_inflation_pressure
+      - statement
+      properties:
+        contact_to_inflation_pressure:
+          type: number
+          format: double
+          description: |-
+            Mean contact pressure over inflation pressure; near 1 for a real tire at
+            moderate deflection.
+        statement:
+          type: string
     LoadsSpec:
       type: object
       properties:
@@ -1298,6 +1373,69 @@ components:
             type: number
             format: double
       additionalProperties: false
+    PatchPoint:
+      type: object
+      description: A point of the contact patch in the road plane (W axes) with its pressure.
+      required:
+      - x
+      - y
+      - pressure
+      properties:
+        pressure:
+          type: number
+          format: double
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+    PatchReport:
+      type: object
+      required:
+      - nodes
+      - area
+      - length
+      - width
+      - outline
+      - mean_pressure
+      - peak_pressure
+      - pressure
+      properties:
+        area:
+          type: number
+          format: double
+          description: Sum of the contact nodes' tributary areas.
+        length:
+          type: number
+          format: double
+          description: Extent along x (rolling direction) and y (axial).
+        mean_pressure:
+          type: number
+          format: double
+        nodes:
+          type: integer
+          description: Mesh nodes in contact.
+          minimum: 0
+        outline:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+          description: Closed outline (convex hull of the contact nodes' tributary cells) in W (x, y).
+        peak_pressure:
+          type: number
+          format: double
+        pressure:
+          type: array
+          items:
+            $ref: '#/components/schemas/PatchPoint'
+          description: Contact pressure at every node of the patch (force over tributary area).
+        width:
+          type: number
+          format: double
     Peak:
       type: object
       description: The largest magnitude of a field, with its sign and place.

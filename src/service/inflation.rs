@@ -17,7 +17,7 @@ use crate::core::grid::{Grid, Route};
 use crate::core::solution::Solution;
 use crate::core::tire::Loads;
 use crate::figures::{inflation_figures, FIGURES};
-use crate::report::{Detail, SolveReport, UnitLabels, WrenchReport};
+use crate::report::{AxleReport, Detail, SolveReport};
 use crate::spec::{GridSpec, RouteSpec};
 use axum::body::Body as ResponseBody;
 use axum::extract::State;
@@ -257,34 +257,10 @@ pub struct AxleForceRequest {
     pub route: RouteSpec,
 }
 
-/// The contact patch on the road.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct ContactPatch {
-    pub length: f64,
-    pub width: f64,
-    pub area: f64,
-    pub peak_pressure: f64,
-}
-
-/// The answer of an axle-force solve (the schema the loaded-tire physics will fill).
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct AxleForceReport {
-    pub units: UnitLabels,
-    pub pressure: f64,
-    pub vertical_load: f64,
-    /// Axle drop from the unloaded inflated tire to the loaded one.
-    pub vertical_deflection: f64,
-    /// Vertical load over deflection at this load.
-    pub vertical_stiffness: f64,
-    pub contact: ContactPatch,
-    /// Force and moment the road exerts on the axle.
-    pub axle: WrenchReport,
-}
-
 /// Axle forces for a pressure and a vertical load (not implemented yet: 501).
 #[utoipa::path(post, path = "/v1/tires/{id}/axle-force", operation_id = "post_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
     responses(
-        (status = 200, description = "Axle forces (once the loaded-tire physics lands)", body = AxleForceReport),
+        (status = 200, description = "Axle forces (the schema of the loaded-tire answer; served once the service wires that physics)", body = AxleReport),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Bad field", body = Problem, content_type = "application/problem+json"),
         (status = 501, description = "The loaded-tire physics is not implemented yet", body = Problem, content_type = "application/problem+json"),
@@ -293,7 +269,7 @@ pub async fn axle_force(
     State(state): State<AppState>,
     PathParams(id): PathParams<String>,
     Body(req): Body<AxleForceRequest>,
-) -> Result<Json<AxleForceReport>, ApiError> {
+) -> Result<Json<AxleReport>, ApiError> {
     let tire = state.tires.require(&id)?;
     check_pressure(req.pressure, Source::Body)?;
     if !(req.vertical_load.is_finite() && req.vertical_load >= 0.0) {

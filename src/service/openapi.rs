@@ -5,12 +5,11 @@
 
 use super::error::Problem;
 use super::health::{Health, Readiness};
-use super::inflation::{
-    AxleForceReport, AxleForceRequest, ContactPatch, FigureLink, FigureList, InflationRequest,
-};
+use super::inflation::{AxleForceRequest, FigureLink, FigureList, InflationRequest};
 use super::jobs::{Job, JobLinks, JobList, JobRequest, JobTimings};
 use super::store::{JobProgress, JobState, StageTimings};
 use super::tires::{TireDetail, TireLinks, TireList, TireSummary};
+use crate::report::AxleReport;
 use utoipa::OpenApi;
 
 #[derive(OpenApi)]
@@ -39,7 +38,7 @@ service logs."
         super::health::healthz, super::health::readyz, super::health::metrics, super::health::openapi,
     ),
     components(schemas(
-        Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleForceReport, ContactPatch,
+        Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleReport,
         FigureLink, FigureList, JobRequest, Job, JobList, JobLinks, JobTimings, JobState, JobProgress, StageTimings, Health, Readiness,
     )),
     tags(
