@@ -118,7 +118,7 @@ pub fn router(state: AppState) -> Router {
             .extensions()
             .get::<MatchedPath>()
             .map_or("unmatched", MatchedPath::as_str);
-        tracing::info_span!("request", id, method = %req.method(), route, uri = %req.uri())
+        tracing::info_span!("request", request_id = id, method = %req.method(), route, uri = %req.uri())
     };
     let layers = ServiceBuilder::new()
         .layer(SetRequestIdLayer::x_request_id(RequestIds::new()))

@@ -51,9 +51,13 @@ service logs."
 )]
 pub struct ApiDoc;
 
-/// The document as YAML, as checked in at `api/openapi.yaml`.
+/// The document as YAML, as checked in at `api/openapi.yaml` (built once).
 pub fn yaml() -> String {
-    ApiDoc::openapi()
-        .to_yaml()
-        .expect("the OpenAPI document serialises to YAML")
+    static YAML: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    YAML.get_or_init(|| {
+        ApiDoc::openapi()
+            .to_yaml()
+            .expect("the OpenAPI document serialises to YAML")
+    })
+    .clone()
 }
