@@ -471,6 +471,46 @@ async fn futures_join<T: Send + 'static>(
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shutdown_finishes_in_flight_requests_then_stops_accepting() {
+    let dir = TempDir::new("drain");
+    let s = Server::start(settings(&dir.0)).await;
+    let id = s.create_brewer().await;
+    let slow = {
+        let (http, url) = (
+            s.http.clone(),
+            s.url(&format!(
+                "/v1/tires/{id}/inflation?pressure=95&route=direct"
+            )),
+        );
+        tokio::spawn(async move { http.get(url).send().await.map(|r| r.status()) })
+    };
+    let start = Instant::now();
+    while s.metric("carcass_compute_inflight", "").await < 1.0 {
+        assert!(start.elapsed() < Duration::from_secs(10));
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let base = s.base.clone();
+    let stopped = tokio::spawn(s.stop());
+    assert_eq!(
+        slow.await.unwrap().unwrap(),
+        StatusCode::OK,
+        "the in-flight request is answered"
+    );
+    tokio::time::timeout(Duration::from_secs(30), stopped)
+        .await
+        .expect("the server stops")
+        .unwrap();
+    assert!(
+        Client::new()
+            .get(format!("{base}/healthz"))
+            .send()
+            .await
+            .is_err(),
+        "and then refuses connections"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_factorization_outlives_the_request_that_timed_out() {
     let dir = TempDir::new("timeout");
     let s = Server::start(Settings {
