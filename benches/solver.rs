@@ -145,4 +145,28 @@ fn inflation_request(c: &mut Criterion) {
 }
 
 criterion_group!(benches, assembly, fourier, direct, inflation_request);
-criterion_main!(benches);
+criterion_main!(benches, loaded_benches);
+
+fn loaded(c: &mut Criterion) {
+    use carcass::core::contact::{load_deflection, Drive, RoadContact};
+    use carcass::report::AxleReport;
+    let tire = brewer();
+    let grid = Grid::new(61, 180, "g").unwrap();
+    let mut g = c.benchmark_group("loaded 61x180");
+    g.sample_size(20);
+    g.measurement_time(Duration::from_secs(5));
+    g.bench_function("prestressed factorization and contact window", |b| b.iter(|| black_box(RoadContact::build(&tire, grid, Route::Fourier, 95.0, 0.0, 2.5, &mut Silent).unwrap())));
+    let rc = RoadContact::build(&tire, grid, Route::Fourier, 95.0, 0.0, 2.5, &mut Silent).unwrap();
+    for load in [1000.0, 3000.0, 9000.0] {
+        g.bench_function(format!("cached load request, {load} lbf"), |b| {
+            b.iter(|| {
+                let c = rc.solve(Drive::Load(load)).unwrap();
+                black_box(serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units, Detail::Summary)).unwrap())
+            })
+        });
+    }
+    let loads: Vec<f64> = (1..=20).map(|k| 450.0 * k as f64).collect();
+    g.bench_function("20-point load-deflection sweep to 9000 lbf", |b| b.iter(|| black_box(load_deflection(&rc, &loads).unwrap())));
+}
+
+criterion_group!(loaded_benches, loaded);

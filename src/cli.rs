@@ -208,7 +208,7 @@ pub struct LoadArgs {
     /// Deflections from the inflated free shape, comma-separated.
     #[arg(long, value_delimiter = ',')]
     pub deflection: Vec<f64>,
-    /// Largest deflection the contact window must cover (default: 1.25 x the largest deflection asked, or 15% of the section height for loads).
+    /// Largest deflection the contact window must cover (default: 1.25 x the largest deflection asked, or 35% of the section height for loads).
     #[arg(long)]
     pub max_deflection: Option<f64>,
     /// Distance from the mid-surface out to the contact surface.
@@ -226,14 +226,15 @@ pub struct LoadArgs {
     pub json: bool,
 }
 
-/// Default contact window when only loads are given: 15% of the section height.
+/// Default contact window when only loads are given: 35% of the section height,
+/// beyond the rated deflection of most tires.
 pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
     let m = &tire.meridian;
     let n = 200;
     let rs: Vec<f64> = (0..=n).map(|k| m.at(m.length() * k as f64 / n as f64).r).collect();
     let hi = rs.iter().cloned().fold(f64::MIN, f64::max);
     let lo = rs.iter().cloned().fold(f64::MAX, f64::min);
-    0.15 * (hi - lo)
+    0.35 * (hi - lo)
 }
 
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {

@@ -40,7 +40,7 @@ use crate::core::solution::{Solution, Wrench};
 use crate::core::solve::System;
 use crate::core::spectrum::Spectrum;
 use crate::core::tire::{Loads, Tire};
-use nalgebra::{DMatrix, DVector};
+use faer::linalg::solvers::Solve;
 use num_complex::Complex64;
 
 /// A node that may touch the road.
@@ -88,7 +88,13 @@ pub struct RoadContact {
     pub free_radius: f64,
     /// Deflection the candidate window covers.
     pub max_deflection: f64,
+    /// Settled patches at a few deflections across the window, to start load-driven
+    /// solves near their answer: (deflection, load, patch).
+    table: Vec<(f64, f64, Vec<bool>)>,
 }
+
+/// Deflections (fractions of the window) settled at build time as starting points.
+const TABLE_FRACTIONS: [f64; 6] = [0.05, 0.15, 0.3, 0.5, 0.7, 0.9];
 
 /// One loaded answer.
 #[derive(Debug, Clone)]
@@ -194,16 +200,19 @@ impl RoadContact {
             ));
         }
         let compliance = compliance(&system, &candidates)?;
-        Ok(Self {
-            pressure,
-            tread_offset,
-            inflation,
-            system,
-            candidates,
-            compliance,
-            free_radius,
-            max_deflection,
-        })
+        let mut rc = Self { pressure, tread_offset, inflation, system, candidates, compliance, free_radius, max_deflection, table: Vec::new() };
+        let base = rc.base();
+        let mut active: Vec<bool> = base.iter().map(|b| *b < TABLE_FRACTIONS[0] * max_deflection).collect();
+        for frac in TABLE_FRACTIONS {
+            let d = frac * max_deflection;
+            let Ok((lam, _, act, _)) = rc.active_set(Drive::Deflection(d), active.clone(), &base) else { break };
+            if rc.touches_window_edge(&act) {
+                break;
+            }
+            rc.table.push((d, lam.iter().sum(), act.clone()));
+            active = act;
+        }
+        Ok(rc)
     }
 
     fn c(&self, k: usize, l: usize) -> f64 {
@@ -212,37 +221,101 @@ impl RoadContact {
 
     /// Solves the contact problem for a load or a deflection.
     pub fn solve(&self, drive: Drive) -> Result<Contact> {
-        let m = self.candidates.len();
-        match drive {
-            Drive::Load(f) if !(f.is_finite() && f > 0.0) => {
-                return Err(CoreError::spec(
-                    "load",
-                    format!("must be a positive number, got {f}"),
-                ))
+        self.solve_from(drive, None)
+    }
+
+    /// Solves starting from a nearby answer (the previous point of a sweep), which
+    /// usually settles the patch in one or two iterations.
+    ///
+    /// A given deflection goes straight to the active-set iteration. A given load is
+    /// reached by Newton steps on the deflection with the exact tangent
+    /// `dF/d delta = 1^T C_AA^-1 1`, each a warm-started deflection solve, and is then
+    /// met exactly by one load-driven pass on the settled patch.
+    pub fn solve_from(&self, drive: Drive, warm: Option<&Contact>) -> Result<Contact> {
+        let base = self.base();
+        let rigid = |d: f64| -> Vec<bool> { base.iter().map(|b| *b < d).collect() };
+        let warm_set = warm.map(|c| c.forces.iter().map(|f| *f > 0.0).collect::<Vec<bool>>());
+        let (lambda, delta, active, iterations) = match drive {
+            Drive::Deflection(d) => {
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(CoreError::spec("deflection", format!("must be a positive number, got {d}")));
+                }
+                self.active_set(drive, warm_set.unwrap_or_else(|| rigid(d)), &base)?
             }
-            Drive::Deflection(d) if !(d.is_finite() && d > 0.0) => {
-                return Err(CoreError::spec(
-                    "deflection",
-                    format!("must be a positive number, got {d}"),
-                ))
+            Drive::Load(f) => {
+                if !(f.is_finite() && f > 0.0) {
+                    return Err(CoreError::spec("load", format!("must be a positive number, got {f}")));
+                }
+                let (mut delta, mut active) = match warm {
+                    Some(c) => (c.deflection, warm_set.clone().unwrap_or_default()),
+                    None => self.start_for_load(f).unwrap_or_else(|| {
+                        let d = 0.05 * self.max_deflection;
+                        (d, rigid(d))
+                    }),
+                };
+                let mut total = 0;
+                for _ in 0..MAX_ITERATIONS {
+                    let (lam, _, act, it) = self.active_set(Drive::Deflection(delta), active, &base)?;
+                    total += it;
+                    let idx: Vec<usize> = (0..lam.len()).filter(|&k| act[k]).collect();
+                    let carried: f64 = lam.iter().sum();
+                    let k = self.patch_stiffness(&idx);
+                    active = act;
+                    if (carried - f).abs() <= 1e-9 * f || !(k.is_finite() && k > 0.0) {
+                        break;
+                    }
+                    delta = (delta + (f - carried) / k).max(0.5 * delta);
+                    if delta > 1.5 * self.max_deflection {
+                        break;
+                    }
+                }
+                let (lam, d, act, it) = self.active_set(drive, active, &base)?;
+                (lam, d, act, total + it)
             }
-            _ => {}
-        }
-        let base: Vec<f64> = self
-            .candidates
-            .iter()
-            .map(|c| self.free_radius - c.x0)
-            .collect();
-        // Start from the nodes a rigid road would touch at a small deflection.
-        let guess = match drive {
-            Drive::Deflection(d) => d,
-            Drive::Load(_) => 0.05 * self.max_deflection,
         };
-        let mut active: Vec<bool> = base.iter().map(|b| *b < guess).collect();
+        if delta > self.max_deflection * 1.1 || self.touches_window_edge(&active) {
+            return Err(CoreError::spec(
+                "load",
+                format!("the patch reaches the edge of the contact window built for deflections up to {:.4}: rebuild with a larger max_deflection", self.max_deflection),
+            ));
+        }
+        let idx: Vec<usize> = (0..active.len()).filter(|&k| active[k]).collect();
+        let stiffness = self.patch_stiffness(&idx);
+        let gaps = self.gaps(&lambda, &idx, delta, &base);
+        let increment = self.apply(&lambda)?;
+        let load = lambda.iter().sum();
+        Ok(Contact { load, deflection: delta, loaded_radius: self.free_radius - delta, stiffness, forces: lambda, gaps, iterations, increment })
+    }
+
+    /// Unloaded gap of every candidate to a road at zero deflection.
+    fn base(&self) -> Vec<f64> {
+        self.candidates.iter().map(|c| self.free_radius - c.x0).collect()
+    }
+
+    /// A starting deflection and patch for load `f`, interpolated in the build-time table.
+    fn start_for_load(&self, f: f64) -> Option<(f64, Vec<bool>)> {
+        let k = self.table.iter().position(|(_, load, _)| *load >= f)?;
+        let (d1, f1, ref a1) = self.table[k];
+        let (d0, f0) = if k > 0 { (self.table[k - 1].0, self.table[k - 1].1) } else { (0.0, 0.0) };
+        let d = d0 + (d1 - d0) * (f - f0) / (f1 - f0).max(f64::MIN_POSITIVE);
+        Some((d, a1.clone()))
+    }
+
+    fn gaps(&self, lambda: &[f64], idx: &[usize], delta: f64, base: &[f64]) -> Vec<f64> {
+        let m = self.candidates.len();
+        (0..m)
+            .map(|k| {
+                let row = &self.compliance[k * m..(k + 1) * m];
+                base[k] - delta + idx.iter().map(|&l| row[l] * lambda[l]).sum::<f64>()
+            })
+            .collect()
+    }
+
+    /// The primal-dual active-set iteration from `active`: (forces, deflection, patch, iterations).
+    fn active_set(&self, drive: Drive, mut active: Vec<bool>, base: &[f64]) -> Result<(Vec<f64>, f64, Vec<bool>, usize)> {
+        let m = self.candidates.len();
         if !active.iter().any(|a| *a) {
-            let k = (0..m)
-                .min_by(|&a, &b| base[a].total_cmp(&base[b]))
-                .unwrap_or(0);
+            let k = (0..m).min_by(|&a, &b| base[a].total_cmp(&base[b])).unwrap_or(0);
             active[k] = true;
         }
         let mut lambda = vec![0.0; m];
@@ -250,13 +323,14 @@ impl RoadContact {
             let idx: Vec<usize> = (0..m).filter(|&k| active[k]).collect();
             let na = idx.len();
             let extra = matches!(drive, Drive::Load(_)) as usize;
-            let mut a = DMatrix::<f64>::zeros(na + extra, na + extra);
-            let mut rhs = DVector::<f64>::zeros(na + extra);
+            let mut a = faer::Mat::<f64>::zeros(na + extra, na + extra);
+            let mut rhs = faer::Mat::<f64>::zeros(na + extra, 1);
             for (r, &k) in idx.iter().enumerate() {
+                let row = &self.compliance[k * m..(k + 1) * m];
                 for (c, &l) in idx.iter().enumerate() {
-                    a[(r, c)] = self.c(k, l);
+                    a[(r, c)] = row[l];
                 }
-                rhs[r] = -base[k];
+                rhs[(r, 0)] = -base[k];
             }
             match drive {
                 Drive::Load(f) => {
@@ -264,78 +338,38 @@ impl RoadContact {
                         a[(r, na)] = -1.0;
                         a[(na, r)] = 1.0;
                     }
-                    rhs[na] = f;
+                    rhs[(na, 0)] = f;
                 }
                 Drive::Deflection(d) => {
                     for r in 0..na {
-                        rhs[r] += d;
+                        rhs[(r, 0)] += d;
                     }
                 }
             }
-            let x = a.lu().solve(&rhs).ok_or(CoreError::Singular {
-                harmonic: 0,
-                pivot: 0,
-                size: 0.0,
-            })?;
+            let x = a.partial_piv_lu().solve(&rhs);
+            if (0..na + extra).any(|r| !x[(r, 0)].is_finite()) {
+                return Err(CoreError::Singular { harmonic: 0, pivot: 0, size: 0.0 });
+            }
             lambda.iter_mut().for_each(|l| *l = 0.0);
             for (r, &k) in idx.iter().enumerate() {
-                lambda[k] = x[r];
+                lambda[k] = x[(r, 0)];
             }
             let delta = match drive {
-                Drive::Load(_) => x[na],
+                Drive::Load(_) => x[(na, 0)],
                 Drive::Deflection(d) => d,
             };
-            let gaps: Vec<f64> = (0..m)
-                .map(|k| {
-                    base[k] - delta
-                        + (0..m)
-                            .filter(|&l| lambda[l] != 0.0)
-                            .map(|l| self.c(k, l) * lambda[l])
-                            .sum::<f64>()
-                })
-                .collect();
+            let gaps = self.gaps(&lambda, &idx, delta, base);
             let scale = self.max_deflection * 1e-12;
-            let next: Vec<bool> = (0..m)
-                .map(|k| {
-                    if active[k] {
-                        lambda[k] > 0.0
-                    } else {
-                        gaps[k] < -scale
-                    }
-                })
-                .collect();
+            let next: Vec<bool> = (0..m).map(|k| if active[k] { lambda[k] > 0.0 } else { gaps[k] < -scale }).collect();
             if next == active {
-                if delta > self.max_deflection * 1.1 || self.touches_window_edge(&active) {
-                    return Err(CoreError::spec(
-                        "load",
-                        format!("the patch reaches the edge of the contact window built for deflections up to {:.4}: rebuild with a larger max_deflection", self.max_deflection),
-                    ));
-                }
-                let stiffness = self.patch_stiffness(&idx);
-                let increment = self.apply(&lambda)?;
-                let load = lambda.iter().sum();
-                return Ok(Contact {
-                    load,
-                    deflection: delta,
-                    loaded_radius: self.free_radius - delta,
-                    stiffness,
-                    forces: lambda,
-                    gaps,
-                    iterations: it,
-                    increment,
-                });
+                return Ok((lambda, delta, active, it));
             }
             active = next;
             if !active.iter().any(|a| *a) {
-                return Err(CoreError::spec(
-                    "load",
-                    "the active-set iteration lost contact with the road",
-                ));
+                return Err(CoreError::spec("load", "the active-set iteration lost contact with the road"));
             }
         }
-        Err(CoreError::Factorization(format!(
-            "contact: the active set did not settle in {MAX_ITERATIONS} iterations"
-        )))
+        Err(CoreError::Factorization(format!("contact: the active set did not settle in {MAX_ITERATIONS} iterations")))
     }
 
     /// True when a contact node lies on the outermost row or station of the window.
@@ -354,9 +388,10 @@ impl RoadContact {
     /// `1^T C_AA^-1 1` for the active candidates `idx`.
     fn patch_stiffness(&self, idx: &[usize]) -> f64 {
         let na = idx.len();
-        let a = DMatrix::<f64>::from_fn(na, na, |r, c| self.c(idx[r], idx[c]));
-        let ones = DVector::<f64>::from_element(na, 1.0);
-        a.lu().solve(&ones).map(|x| x.sum()).unwrap_or(f64::NAN)
+        let a = faer::Mat::<f64>::from_fn(na, na, |r, c| self.c(idx[r], idx[c]));
+        let ones = faer::Mat::<f64>::from_fn(na, 1, |_, _| 1.0);
+        let x = a.partial_piv_lu().solve(&ones);
+        (0..na).map(|r| x[(r, 0)]).sum()
     }
 
     /// The road forces `lambda` as a load case on the prestressed system.
@@ -493,7 +528,12 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
 
 /// A load-deflection curve at the system's pressure: one answer per load.
 pub fn load_deflection(rc: &RoadContact, loads: &[f64]) -> Result<Vec<Contact>> {
-    loads.iter().map(|&f| rc.solve(Drive::Load(f))).collect()
+    let mut out: Vec<Contact> = Vec::with_capacity(loads.len());
+    for &f in loads {
+        let c = rc.solve_from(Drive::Load(f), out.last())?;
+        out.push(c);
+    }
+    Ok(out)
 }
 
 /// Vertical stiffness against pressure at a fixed load: (pressure, stiffness,
