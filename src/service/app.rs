@@ -206,33 +206,36 @@ impl Application {
         shutdown: impl Future<Output = ()> + Send + 'static,
     ) -> anyhow::Result<()> {
         let state = self.state;
-        let (stop_tx, stop_rx) = watch::channel(false);
-        let workers = state.runner.start(state.settings.workers, stop_rx.clone());
-        let upkeep = tokio::spawn(housekeeping(state.clone(), stop_rx));
+        // The sender lives as long as this function, so workers see `true` before it goes.
+        let stop = Arc::new(watch::channel(false).0);
+        let workers = state.runner.start(state.settings.workers, stop.subscribe());
+        let upkeep = tokio::spawn(housekeeping(state.clone(), stop.subscribe()));
         let listener = self.listener.tap_io(|tcp| {
             // Answers are one write each; do not hold them back for more.
             let _ = tcp.set_nodelay(true);
         });
         tracing::info!(addr = %self.addr, "listening");
         let on_signal = {
-            let state = state.clone();
+            let (state, stop) = (state.clone(), Arc::clone(&stop));
             async move {
                 shutdown.await;
                 tracing::info!("shutting down: finishing in-flight requests; running jobs go back to the queue");
                 state.begin_shutdown();
-                let _ = stop_tx.send(true);
+                stop.send_replace(true);
             }
         };
-        axum::serve(listener, router(state.clone()))
+        let served = axum::serve(listener, router(state.clone()))
             .with_graceful_shutdown(on_signal)
-            .await?;
+            .await;
+        state.begin_shutdown();
+        stop.send_replace(true);
         let all = join_all(workers);
         if tokio::time::timeout(JOB_STOP_GRACE, all).await.is_err() {
             tracing::warn!("a job did not stop in time; it is requeued at the next start");
         }
         let _ = upkeep.await;
         tracing::info!("stopped");
-        Ok(())
+        Ok(served?)
     }
 }
 
