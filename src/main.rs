@@ -15,11 +15,14 @@ enum Command {
     Solve(carcass::cli::SolveArgs),
     /// Press an inflated tire on a flat road: axle forces, contact patch, stiffness.
     Load(carcass::cli::LoadArgs),
+    /// Serve the HTTP API (embedded SQLite store under the data directory).
+    Serve(carcass::service::ServeArgs),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Solve(args) => carcass::cli::run(args),
         Command::Load(args) => carcass::cli::run_load(args),
+        Command::Serve(args) => carcass::service::run(args),
     }
 }

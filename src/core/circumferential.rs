@@ -70,19 +70,28 @@ fn transpose(a: &Stencil) -> Stencil {
 impl Circumferential {
     pub fn new(n_xi: usize) -> Self {
         let dxi = 2.0 * std::f64::consts::PI / n_xi as f64;
-        // cos/sin of 2 pi m / n_xi, exact at quarter turns so that the Nyquist symbol is real.
+        // cos/sin of 2 pi m / n_xi, exact at quarter turns so that the Nyquist symbol is
+        // real, and mirrored (cos(-a) = cos a, sin(-a) = -sin a to the bit) so that the
+        // symbols of symmetric stencils are exactly real and K_n exactly Hermitian.
+        let half = |m: usize| -> (f64, f64) {
+            if (4 * m) % n_xi == 0 {
+                match 4 * m / n_xi {
+                    0 => (1.0, 0.0),
+                    1 => (0.0, 1.0),
+                    _ => (-1.0, 0.0),
+                }
+            } else {
+                let a = dxi * m as f64;
+                (a.cos(), a.sin())
+            }
+        };
         let (cos_table, sin_table): (Vec<f64>, Vec<f64>) = (0..n_xi)
             .map(|m| {
-                if (4 * m) % n_xi == 0 {
-                    match 4 * m / n_xi {
-                        0 => (1.0, 0.0),
-                        1 => (0.0, 1.0),
-                        2 => (-1.0, 0.0),
-                        _ => (0.0, -1.0),
-                    }
+                if 2 * m <= n_xi {
+                    half(m)
                 } else {
-                    let a = dxi * m as f64;
-                    (a.cos(), a.sin())
+                    let (c, s) = half(n_xi - m);
+                    (c, -s)
                 }
             })
             .unzip();
@@ -159,19 +168,27 @@ mod tests {
     fn symbols_exact_at_rigid_harmonics() {
         let c = Circumferential::new(180);
         let [_, d1, d2] = c.op_symbols(1);
+        // The second difference divides by 1 - cos(dxi) = 6e-4 at 2-degree steps, so its
+        // symbol carries cancellation of about eps / 6e-4 = 4e-13.
+        let cancel = f64::EPSILON / (1.0 - c.dxi.cos());
         assert!((d1 - Complex64::new(0.0, 1.0)).norm() < 1e-14);
-        assert!((d2 + 1.0).norm() < 1e-13);
+        assert!((d2 + 1.0).norm() < 4.0 * cancel, "{d2}");
         let s = c.product_symbols(1);
         assert!(
-            (s[1][1] - 1.0).norm() < 1e-13,
+            (s[1][1] - 1.0).norm() < 4.0 * cancel,
             "compact product equals |d1|^2 at n = 1"
         );
-        assert!((s[1][2] - d1.conj() * d2).norm() < 1e-13);
+        assert!((s[1][2] - d1.conj() * d2).norm() < 4.0 * cancel);
+        // Second order: the relative errors are the leading truncation terms
+        // (n^2 - 1) dxi^2 / 6 for D1 and (n^2 - 1) dxi^2 / 12 for D2, to within 5%.
         for n in [2usize, 5, 10] {
             let [_, d1, d2] = c.op_symbols(n);
-            let exact = n as f64;
-            assert!((d1.im - exact).abs() < 1e-3 * exact * exact);
-            assert!((-d2.re - exact * exact).abs() < 1e-3 * exact.powi(4));
+            let x = n as f64;
+            let lead = (x * x - 1.0) * c.dxi * c.dxi;
+            let e1 = 1.0 - d1.im / x;
+            let e2 = 1.0 + d2.re / (x * x);
+            assert!((e1 / (lead / 6.0) - 1.0).abs() < 0.05, "D1 at n = {n}: relative error {e1:e}");
+            assert!((e2 / (lead / 12.0) - 1.0).abs() < 0.05, "D2 at n = {n}: relative error {e2:e}");
         }
     }
 
@@ -196,7 +213,9 @@ mod tests {
             let s = c.product_symbols(n);
             for a in 0..3 {
                 for b in 0..3 {
-                    assert!((s[b][a] - s[a][b].conj()).norm() < 1e-12);
+                    // Relative to the symbol's size: s[2][2] reaches (4 / (2 (1 - cos dxi)))^2.
+                    let size = s[a][b].norm().max(1.0);
+                    assert!((s[b][a] - s[a][b].conj()).norm() < 1e-13 * size, "s[{b}][{a}] = {}, s[{a}][{b}] = {}", s[b][a], s[a][b]);
                 }
             }
         }
