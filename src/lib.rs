@@ -1,3 +1,16 @@
+//! carcass: a laminated thin-shell tire model solved by finite differences, and the
+//! service that answers with it.
+//!
+//! # Layout
+//! - [`core`]: the pure numerical core: geometry, laminate, shell equations, finite
+//!   differences, the two solution routes, contact. No I/O, no async, no HTTP.
+//! - [`spec`]: the JSON wire format of a tire spec and its validation into core types.
+//! - [`report`]: the JSON schema of answers (inflation and axle force), with checks
+//!   and validity verdicts.
+//! - [`figures`]: the solver's SVG figures; [`plot`]: the SVG charts they are drawn with.
+//! - [`cli`]: the `carcass solve` and `carcass load` commands.
+//! - [`service`]: `carcass serve`, the HTTP/JSON API, cache, job queue and store.
+
 pub mod cli;
 pub mod core;
 pub mod figures;
