@@ -1477,6 +1477,29 @@ components:
           type: number
           format: double
       additionalProperties: false
+    PlyStressReport:
+      type: object
+      description: One ply's stresses at its inner face, middle and outer face.
+      required:
+      - sigma1
+      - sigma2
+      - tau12
+      properties:
+        sigma1:
+          type: array
+          items:
+            type: number
+            format: double
+        sigma2:
+          type: array
+          items:
+            type: number
+            format: double
+        tau12:
+          type: array
+          items:
+            type: number
+            format: double
     PointLoadSpec:
       type: object
       description: A concentrated force at (s, xi).
@@ -1551,6 +1574,15 @@ components:
               format: double
           propertyNames:
             type: string
+        plies:
+          type: array
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/PlyStressReport'
+          description: |-
+            Ply stresses in material axes (1 along the cord) at every node, for laminates
+            built from plies (and isotropic walls): `plies[node][ply]`.
         r:
           type: array
           items:

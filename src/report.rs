@@ -150,6 +150,36 @@ pub struct Profile {
     pub z: Vec<f64>,
     /// Field name to nodal values (see `QUANTITIES`).
     pub fields: BTreeMap<String, Vec<f64>>,
+    /// Ply stresses in material axes (1 along the cord) at every node, for laminates
+    /// built from plies (and isotropic walls): `plies[node][ply]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub plies: Vec<Vec<PlyStressReport>>,
+}
+
+/// One ply's stresses at its inner face, middle and outer face.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct PlyStressReport {
+    pub sigma1: [f64; 3],
+    pub sigma2: [f64; 3],
+    pub tau12: [f64; 3],
+}
+
+/// Ply stresses of every node at angle `xi`.
+fn ply_stresses(system: &System, sol: &Solution, xi: f64) -> Vec<Vec<PlyStressReport>> {
+    let mesh = &system.mesh;
+    let all: Vec<Vec<PlyStressReport>> = (0..mesh.grid.n_phi)
+        .map(|i| {
+            sol.ply_stresses(mesh, i, xi)
+                .iter()
+                .map(|p| PlyStressReport { sigma1: p.map(|x| x.sigma1), sigma2: p.map(|x| x.sigma2), tau12: p.map(|x| x.tau12) })
+                .collect()
+        })
+        .collect();
+    if all.iter().all(|n| n.is_empty()) {
+        Vec::new()
+    } else {
+        all
+    }
 }
 
 /// Every field on the whole grid: `fields[name][j][i]` at `xi_deg[j]`, `s[i]`.
@@ -212,6 +242,23 @@ impl SolveReport {
             }
             peaks.insert(name.to_string(), best);
         }
+        // Peak ply stresses (material axes) along the meridian at xi = 0.
+        for (k, name) in ["ply_sigma1", "ply_sigma2", "ply_tau12"].into_iter().enumerate() {
+            let mut best: Option<Peak> = None;
+            for i in 0..n_phi {
+                for ply in sol.ply_stresses(mesh, i, 0.0) {
+                    for st in ply {
+                        let v = [st.sigma1, st.sigma2, st.tau12][k];
+                        if best.is_none_or(|b| v.abs() > b.value.abs()) {
+                            best = Some(Peak { value: v, s: mesh.nodes[i].s, xi_deg: 0.0 });
+                        }
+                    }
+                }
+            }
+            if let Some(b) = best {
+                peaks.insert(name.to_string(), b);
+            }
+        }
         let max_over = |names: &[&str]| {
             names
                 .iter()
@@ -260,6 +307,7 @@ impl SolveReport {
             r: mesh.nodes.iter().map(|n| n.r).collect(),
             z: mesh.nodes.iter().map(|n| n.z).collect(),
             fields: QUANTITIES.iter().map(|q| (q.to_string(), sol.profile(q, 0.0))).collect(),
+            plies: ply_stresses(system, sol, 0.0),
         });
         let full = (detail == Detail::Full).then(|| {
             let g = sol.grid_fields();
@@ -485,6 +533,9 @@ impl AxleReport {
                         (q.to_string(), a.iter().zip(&b).map(|(x, y)| x + y).collect())
                     })
                     .collect(),
+                // Ply stresses of the loaded state need the summed fields; they are
+                // reported for inflation only.
+                plies: Vec::new(),
             }
         });
         Self {

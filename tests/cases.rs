@@ -68,6 +68,7 @@ fn cases_match_their_expected_figures() {
                 x if x.starts_with("k_") => "curvature",
                 x if x.starts_with("n_") || x == "start_bead_meridional" || x == "start_bead_normal" => "force per length",
                 x if x.starts_with("m_") || x == "start_bead_moment" => "moment per length",
+                x if x.starts_with("ply_") => "stress",
                 other => panic!("{other}: figure without a family"),
             }
         };
