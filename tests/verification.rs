@@ -305,3 +305,34 @@ fn brewer_on_the_paper_grid_both_routes() {
     let net = f.equilibrium.applied.force[2];
     assert!(s > 1e4 && (s + e + net).abs() < 1e-9 * s, "bead axial forces {s}, {e}, net load {net}");
 }
+
+/// Units: the spin load converts an areal mass density in lbm/in^2 by standard
+/// gravity (386.089 in/s^2). A spinning cylinder carries the radial load
+/// `q = rho_A omega^2 R` exactly like a pressure, so the clamped-cylinder solution of
+/// Timoshenko & Woinowsky-Krieger sec. 114 applies with `p = q`: checked at mid-length
+/// within 1%. The same cylinder in SI (m, Pa, kg/m^2) gives the same strain.
+#[test]
+fn spin_load_and_si_units() {
+    let (c, _) = cylinder();
+    let (rho_lbm, omega) = (0.02, 300.0);
+    let q = rho_lbm / 386.088_582_677 * omega * omega * c.radius;
+    let spec = |units: &str, scale_l: f64, scale_p: f64, rho: f64| {
+        format!(
+            r#"{{"units":"{units}","meridian":{{"chain":{{"start":[{r},0],"segments":[{{"line":{{"to":[{r},{l}]}}}}]}}}},
+            "laminate":{lam},"supports":{{"start":"clamped","end":{{"u":"free","v":"fixed","w":"fixed","rotation":"fixed"}}}},
+            "loads":{{"spin":{{"speed_rad_s":{omega},"areal_density":{rho}}}}}}}"#,
+            r = c.radius * scale_l,
+            l = c.length * scale_l,
+            lam = isotropic(c.e * scale_p, c.nu, c.t * scale_l)
+        )
+    };
+    let (system, sol) = solve(&tire(&spec("inch-pound", 1.0, 1.0, rho_lbm)), 201, 8, Route::Fourier);
+    let mid = system.mesh.grid.n_phi / 2;
+    let reference = ClampedCylinder { p: q, ..c };
+    let w = sol.profile("w", 0.0)[mid];
+    assert!((w / reference.w(system.mesh.nodes[mid].z) - 1.0).abs() < 0.01, "w = {w}, reference {}", reference.w(system.mesh.nodes[mid].z));
+    // SI: 1 in = 0.0254 m, 1 psi = 6894.757 Pa, 1 lbm/in^2 = 703.0696 kg/m^2.
+    let (_, si) = solve(&tire(&spec("SI", 0.0254, 6894.757_293_168, rho_lbm * 703.069_579_639)), 201, 8, Route::Fourier);
+    let (e_in, e_si) = (sol.profile("eps_xi", 0.0)[mid], si.profile("eps_xi", 0.0)[mid]);
+    assert!((e_si / e_in - 1.0).abs() < 1e-6, "hoop strain {e_in} (inch-pound) vs {e_si} (SI)");
+}
