@@ -13,17 +13,25 @@ use crate::core::shell::{Mesh, Operator, HALF_BANDWIDTH};
 use crate::core::solve::band::Band;
 use crate::core::spectrum::Spectrum;
 use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::Lu;
+use faer::sparse::linalg::solvers::{Llt, Lu};
 use faer::sparse::{SparseColMat, Triplet};
 use num_complex::Complex64;
 use std::collections::BTreeMap;
 
 pub struct DirectFactor {
-    lu: Lu<usize, f64>,
+    factor: SparseFactor,
     /// Map from global unknown to its row in the reduced system.
     index: Vec<Option<usize>>,
     n_free: usize,
     nnz: usize,
+}
+
+/// Sparse Cholesky for the symmetric elastic stiffness (half the work of LU and a
+/// fill-reducing ordering on the symmetric pattern); LU with pivoting for the
+/// unsymmetric prestressed one.
+enum SparseFactor {
+    Cholesky(Llt<usize, f64>),
+    Lu(Lu<usize, f64>),
 }
 
 impl std::fmt::Debug for DirectFactor {
@@ -73,6 +81,7 @@ impl DirectFactor {
         modes: &[FreeMode],
         progress: &mut dyn Progress,
     ) -> Result<Self> {
+        let hermitian = op.hermitian;
         let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
         let n = n_xi * nd;
         let mut pinned = vec![false; n];
@@ -144,17 +153,15 @@ impl DirectFactor {
         let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n_free, n_free, &triplets)
             .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
         drop(triplets);
-        check(progress, "sparse LU", 2, 3)?;
-        let lu = mat
-            .sp_lu()
-            .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
-        check(progress, "sparse LU", 3, 3)?;
-        Ok(Self {
-            lu,
-            index,
-            n_free,
-            nnz,
-        })
+        check(progress, "sparse factorization", 2, 3)?;
+        let factor = if hermitian {
+            // The elastic stiffness is symmetric; Cholesky reads its lower half.
+            mat.sp_cholesky(faer::Side::Lower).map(SparseFactor::Cholesky).map_err(|e| CoreError::Factorization(format!("sparse Cholesky: {e:?}")))?
+        } else {
+            mat.sp_lu().map(SparseFactor::Lu).map_err(|e| CoreError::Factorization(format!("sparse LU: {e:?}")))?
+        };
+        check(progress, "sparse factorization", 3, 3)?;
+        Ok(Self { factor, index, n_free, nnz })
     }
 
     pub fn solve(&self, f: &Spectrum, mesh: &Mesh) -> Spectrum {
@@ -165,7 +172,10 @@ impl DirectFactor {
                 rhs[(*r, 0)] = grid[g];
             }
         }
-        self.lu.solve_in_place(rhs.as_mut());
+        match &self.factor {
+            SparseFactor::Cholesky(c) => c.solve_in_place(rhs.as_mut()),
+            SparseFactor::Lu(l) => l.solve_in_place(rhs.as_mut()),
+        }
         let mut q = vec![0.0; grid.len()];
         for (g, slot) in self.index.iter().enumerate() {
             if let Some(r) = slot {
