@@ -148,15 +148,16 @@ criterion_group!(benches, assembly, fourier, direct, inflation_request);
 criterion_main!(benches, loaded_benches);
 
 fn loaded(c: &mut Criterion) {
-    use carcass::core::contact::{load_deflection, Drive, RoadContact};
+    use carcass::core::contact::{load_deflection, ContactSetup, Drive, RoadContact};
     use carcass::report::AxleReport;
     let tire = brewer();
     let grid = Grid::new(61, 180, "g").unwrap();
+    let setup = ContactSetup { grid, route: Route::Fourier, tread_offset: 0.0, max_deflection: 2.5 };
     let mut g = c.benchmark_group("loaded 61x180");
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(5));
-    g.bench_function("prestressed factorization and contact window", |b| b.iter(|| black_box(RoadContact::build(&tire, grid, Route::Fourier, 95.0, 0.0, 2.5, &mut Silent).unwrap())));
-    let rc = RoadContact::build(&tire, grid, Route::Fourier, 95.0, 0.0, 2.5, &mut Silent).unwrap();
+    g.bench_function("prestressed factorization and contact window", |b| b.iter(|| black_box(RoadContact::build(&tire, 95.0, &setup, &mut Silent).unwrap())));
+    let rc = RoadContact::build(&tire, 95.0, &setup, &mut Silent).unwrap();
     for load in [1000.0, 3000.0, 9000.0] {
         g.bench_function(format!("cached load request, {load} lbf"), |b| {
             b.iter(|| {

@@ -116,7 +116,7 @@ fn table(spec: &TireSpec, r: &SolveReport, t_build: f64, t_solve: f64) -> String
     let _ = writeln!(s, "  grid {} x {}, route {:?}, pressure {} {}", r.grid.n_phi, r.grid.n_xi, r.route, r.pressure, u.pressure);
     let _ = writeln!(s, "  factorize {:.3} ms, solve {:.3} ms", 1e3 * t_build, 1e3 * t_solve);
     let _ = writeln!(s);
-    let _ = writeln!(s, "  {:<28} {:>14}  {}", "quantity", "value", "unit / where");
+    let _ = writeln!(s, "  {:<28} {:>14}  unit / where", "quantity", "value");
     let row = |s: &mut String, k: &str, v: f64, unit: &str| {
         let _ = writeln!(s, "  {k:<28} {v:>14.6e}  {unit}");
     };
@@ -238,7 +238,7 @@ pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
 }
 
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
-    use crate::core::contact::{Drive, RoadContact};
+    use crate::core::contact::{ContactSetup, Drive, RoadContact};
     use crate::report::AxleReport;
     let bytes = std::fs::read(&args.spec).with_context(|| format!("reading {}", args.spec.display()))?;
     let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
@@ -259,7 +259,8 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
         if asked > 0.0 { 1.25 * asked } else { default_window(&tire) }
     });
     let t0 = Instant::now();
-    let rc = RoadContact::build(&tire, grid, route, pressure, args.tread_offset, window, &mut Silent)?;
+    let setup = ContactSetup { grid, route, tread_offset: args.tread_offset, max_deflection: window };
+    let rc = RoadContact::build(&tire, pressure, &setup, &mut Silent)?;
     let t_build = t0.elapsed();
     let mut reports = Vec::new();
     let mut last = None;

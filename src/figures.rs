@@ -72,21 +72,6 @@ pub fn inflation_figures(system: &System, sol: &Solution, units: Units) -> Vec<(
     FIGURES.into_iter().zip([cross, disp, strains, forces, moments].iter().map(|c| render(c, WIDTH, HEIGHT))).collect()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::magnification;
-
-    #[test]
-    fn magnification_only_for_small_displacements() {
-        assert_eq!(magnification(1.0, 10.0), 1.0);
-        assert_eq!(magnification(0.0, 10.0), 1.0);
-        // 0.01 on a size of 10: want 100 -> 100.
-        assert_eq!(magnification(0.01, 10.0), 100.0);
-        // 0.003 on 10: want 333 -> 200.
-        assert_eq!(magnification(0.003, 10.0), 200.0);
-    }
-}
-
 /// Figure names in the order [`loaded_figures`] returns them.
 pub const LOADED_FIGURES: [&str; 2] = ["contact-patch", "loaded-cross-section"];
 
@@ -152,4 +137,19 @@ pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::c
         equal_aspect: true,
     };
     vec![("contact-patch", render_heatmap(&map, WIDTH, HEIGHT)), ("loaded-cross-section", render(&cross, WIDTH, HEIGHT))]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::magnification;
+
+    #[test]
+    fn magnification_only_for_small_displacements() {
+        assert_eq!(magnification(1.0, 10.0), 1.0);
+        assert_eq!(magnification(0.0, 10.0), 1.0);
+        // 0.01 on a size of 10: want 100 -> 100.
+        assert_eq!(magnification(0.01, 10.0), 100.0);
+        // 0.003 on 10: want 333 -> 200.
+        assert_eq!(magnification(0.003, 10.0), 200.0);
+    }
 }

@@ -332,7 +332,7 @@ fn spin_load_and_si_units() {
     let w = sol.profile("w", 0.0)[mid];
     assert!((w / reference.w(system.mesh.nodes[mid].z) - 1.0).abs() < 0.01, "w = {w}, reference {}", reference.w(system.mesh.nodes[mid].z));
     // SI: 1 in = 0.0254 m, 1 psi = 6894.757 Pa, 1 lbm/in^2 = 703.0696 kg/m^2.
-    let (_, si) = solve(&tire(&spec("SI", 0.0254, 6894.757_293_168, rho_lbm * 703.069_579_639)), 201, 8, Route::Fourier);
+    let (_, si) = solve(&tire(&spec("SI", 0.0254, 6_894.757_293_168, rho_lbm * 703.069_579_639)), 201, 8, Route::Fourier);
     let (e_in, e_si) = (sol.profile("eps_xi", 0.0)[mid], si.profile("eps_xi", 0.0)[mid]);
     assert!((e_si / e_in - 1.0).abs() < 1e-6, "hoop strain {e_in} (inch-pound) vs {e_si} (SI)");
 }

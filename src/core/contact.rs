@@ -60,6 +60,18 @@ pub struct Candidate {
     pub area: f64,
 }
 
+/// Everything besides the tire and the pressure that a prepared contact depends on
+/// (with them, the key a cache keeps a [`RoadContact`] under).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactSetup {
+    pub grid: Grid,
+    pub route: Route,
+    /// Distance from the mid-surface out to the contact surface along the normal.
+    pub tread_offset: f64,
+    /// Largest deflection the candidate window must cover.
+    pub max_deflection: f64,
+}
+
 /// How a loaded solve is driven.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Drive {
@@ -117,15 +129,8 @@ pub struct Contact {
 impl RoadContact {
     /// Inflates `tire` to `pressure` and prepares contact with a flat road for
     /// deflections up to `max_deflection`.
-    pub fn build(
-        tire: &Tire,
-        grid: Grid,
-        route: Route,
-        pressure: f64,
-        tread_offset: f64,
-        max_deflection: f64,
-        progress: &mut dyn Progress,
-    ) -> Result<Self> {
+    pub fn build(tire: &Tire, pressure: f64, setup: &ContactSetup, progress: &mut dyn Progress) -> Result<Self> {
+        let ContactSetup { grid, route, tread_offset, max_deflection } = *setup;
         if !(max_deflection.is_finite() && max_deflection > 0.0) {
             return Err(CoreError::spec(
                 "max_deflection",
@@ -538,21 +543,11 @@ pub fn load_deflection(rc: &RoadContact, loads: &[f64]) -> Result<Vec<Contact>> 
 
 /// Vertical stiffness against pressure at a fixed load: (pressure, stiffness,
 /// deflection) per pressure. Each pressure needs its own prestressed factorization.
-pub fn stiffness_vs_pressure(
-    tire: &Tire,
-    grid: Grid,
-    route: Route,
-    pressures: &[f64],
-    load: f64,
-    tread_offset: f64,
-    max_deflection: f64,
-    progress: &mut dyn Progress,
-) -> Result<Vec<(f64, f64, f64)>> {
+pub fn stiffness_vs_pressure(tire: &Tire, setup: &ContactSetup, pressures: &[f64], load: f64, progress: &mut dyn Progress) -> Result<Vec<(f64, f64, f64)>> {
     pressures
         .iter()
         .map(|&p| {
-            let rc =
-                RoadContact::build(tire, grid, route, p, tread_offset, max_deflection, progress)?;
+            let rc = RoadContact::build(tire, p, setup, progress)?;
             let c = rc.solve(Drive::Load(load))?;
             Ok((p, c.stiffness, c.deflection))
         })

@@ -16,6 +16,10 @@
 //! - [`progress`]: how long solves report progress and hear "stop".
 //! - [`error`]: the core's error type.
 
+// Index loops over nodes, stations and matrix entries mirror the equations they
+// implement; iterator chains would hide which index is which.
+#![allow(clippy::needless_range_loop)]
+
 pub mod analytical;
 pub mod circumferential;
 pub mod contact;

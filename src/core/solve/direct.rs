@@ -30,8 +30,8 @@ pub struct DirectFactor {
 /// fill-reducing ordering on the symmetric pattern); LU with pivoting for the
 /// unsymmetric prestressed one.
 enum SparseFactor {
-    Cholesky(Llt<usize, f64>),
-    Lu(Lu<usize, f64>),
+    Cholesky(Box<Llt<usize, f64>>),
+    Lu(Box<Lu<usize, f64>>),
 }
 
 impl std::fmt::Debug for DirectFactor {
@@ -156,9 +156,9 @@ impl DirectFactor {
         check(progress, "sparse factorization", 2, 3)?;
         let factor = if hermitian {
             // The elastic stiffness is symmetric; Cholesky reads its lower half.
-            mat.sp_cholesky(faer::Side::Lower).map(SparseFactor::Cholesky).map_err(|e| CoreError::Factorization(format!("sparse Cholesky: {e:?}")))?
+            mat.sp_cholesky(faer::Side::Lower).map(|c| SparseFactor::Cholesky(Box::new(c))).map_err(|e| CoreError::Factorization(format!("sparse Cholesky: {e:?}")))?
         } else {
-            mat.sp_lu().map(SparseFactor::Lu).map_err(|e| CoreError::Factorization(format!("sparse LU: {e:?}")))?
+            mat.sp_lu().map(|l| SparseFactor::Lu(Box::new(l))).map_err(|e| CoreError::Factorization(format!("sparse LU: {e:?}")))?
         };
         check(progress, "sparse factorization", 3, 3)?;
         Ok(Self { factor, index, n_free, nnz })

@@ -54,7 +54,7 @@ pub fn fixed_dofs(supports: &Supports, n_phi: usize) -> Vec<usize> {
 #[derive(Debug)]
 pub enum Factor {
     Fourier(fourier::FourierFactor),
-    Direct(direct::DirectFactor),
+    Direct(Box<direct::DirectFactor>),
 }
 
 /// An assembled, factorized shell ready for load cases.
@@ -109,13 +109,13 @@ impl System {
                 operator.hermitian,
                 progress,
             )?),
-            Route::Direct => Factor::Direct(direct::DirectFactor::new(
+            Route::Direct => Factor::Direct(Box::new(direct::DirectFactor::new(
                 &mesh,
                 &operator,
                 &fixed,
                 &free_modes,
                 progress,
-            )?),
+            )?)),
         };
         Ok(Self {
             mesh,
