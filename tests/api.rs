@@ -173,12 +173,26 @@ async fn problem(r: Response, status: StatusCode, kind: &str) -> Value {
     p
 }
 
-/// A spec of the Brewer tire that is slow to solve on the direct route, with a
-/// name that makes its id (and so its factorization) its own.
+/// The slow solve of these tests: the direct route on a fine grid (seconds; the
+/// tests need it to outlast a poll of 50 ms, a heartbeat of 0.5 s, and a request
+/// timeout of 0.5 s).
+const SLOW_GRID: (u64, u64) = (121, 360);
+const SLOW_QUERY: &str = "pressure=95&route=direct&n_phi=121&n_xi=360";
+
+/// Settings whose cache budget lets a synchronous request factorize [`SLOW_GRID`].
+fn slow_settings(dir: &Path) -> Settings {
+    Settings {
+        cache_bytes: 6 << 30,
+        ..settings(dir)
+    }
+}
+
+/// A job of the Brewer tire on [`SLOW_GRID`], with a name that makes its id (and so
+/// its factorization) its own.
 fn slow_job(name: &str) -> Value {
     let mut spec = brewer();
     spec["name"] = json!(name);
-    json!({ "spec": spec, "route": "direct", "grid": { "n_phi": 61, "n_xi": 180 } })
+    json!({ "spec": spec, "route": "direct", "grid": { "n_phi": SLOW_GRID.0, "n_xi": SLOW_GRID.1 } })
 }
 
 fn fast_job(name: &str) -> Value {
@@ -473,14 +487,12 @@ async fn futures_join<T: Send + 'static>(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_finishes_in_flight_requests_then_stops_accepting() {
     let dir = TempDir::new("drain");
-    let s = Server::start(settings(&dir.0)).await;
+    let s = Server::start(slow_settings(&dir.0)).await;
     let id = s.create_brewer().await;
     let slow = {
         let (http, url) = (
             s.http.clone(),
-            s.url(&format!(
-                "/v1/tires/{id}/inflation?pressure=95&route=direct"
-            )),
+            s.url(&format!("/v1/tires/{id}/inflation?{SLOW_QUERY}")),
         );
         tokio::spawn(async move { http.get(url).send().await.map(|r| r.status()) })
     };
@@ -513,21 +525,34 @@ async fn shutdown_finishes_in_flight_requests_then_stops_accepting() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_factorization_outlives_the_request_that_timed_out() {
     let dir = TempDir::new("timeout");
+    // One solver slot: a slow factorization holds it, so a second one waits for the
+    // slot longer than the request timeout, whatever the speed of the solver.
     let s = Server::start(Settings {
-        request_timeout: Duration::from_secs(1),
-        ..settings(&dir.0)
+        request_timeout: Duration::from_millis(500),
+        compute_concurrency: 1,
+        ..slow_settings(&dir.0)
     })
     .await;
     let id = s.create_brewer().await;
-    let path = format!("/v1/tires/{id}/inflation?pressure=95&route=direct");
-    let p = problem(s.get(&path).await, StatusCode::GATEWAY_TIMEOUT, "timeout").await;
+    let slow_path = format!("/v1/tires/{id}/inflation?{SLOW_QUERY}");
+    let slow = s.get(&slow_path);
+    let path = format!("/v1/tires/{id}/inflation?pressure=95");
+    let waiting = async {
+        while s.metric("carcass_cache_misses_total", "").await < 1.0 {
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        s.get(&path).await
+    };
+    let (slow, waiting) = tokio::join!(slow, waiting);
+    problem(slow, StatusCode::GATEWAY_TIMEOUT, "timeout").await;
+    let p = problem(waiting, StatusCode::GATEWAY_TIMEOUT, "timeout").await;
     assert!(p["detail"].as_str().unwrap().contains("cached"));
-    // The factorization went on without its caller and lands in the cache.
+    // Both factorizations went on without their callers and land in the cache.
     let start = Instant::now();
-    while s.metric("carcass_cache_entries", "").await < 1.0 {
+    while s.metric("carcass_cache_entries", "").await < 2.0 {
         assert!(
             start.elapsed() < Duration::from_secs(120),
-            "the direct factorization never landed"
+            "the factorizations never landed"
         );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
@@ -535,17 +560,16 @@ async fn a_factorization_outlives_the_request_that_timed_out() {
     assert_eq!(r.status(), StatusCode::OK);
     assert_eq!(r.headers()["x-carcass-cache"], "hit");
     let report: Value = r.json().await.unwrap();
-    assert_eq!(
-        (
-            report["route"].as_str(),
-            report["checks"]["passed"].as_bool()
-        ),
-        (Some("direct"), Some(true))
-    );
+    assert_eq!(report["checks"]["passed"], true);
     assert_eq!(
         s.metric("carcass_cache_misses_total", "").await,
-        1.0,
-        "built once"
+        2.0,
+        "each built once"
+    );
+    assert_eq!(
+        s.metric("carcass_solve_duration_seconds_count", "stage=\"build\"")
+            .await,
+        2.0
     );
 }
 
@@ -560,7 +584,7 @@ async fn a_job_runs_to_success_with_progress_timings_and_result() {
     assert_eq!(job["state"], "queued");
     assert_eq!(
         (job["grid"]["n_phi"].as_u64(), job["route"].as_str()),
-        (Some(61), Some("direct"))
+        (Some(SLOW_GRID.0), Some("direct"))
     );
     assert_eq!(
         job["links"]["result"],
@@ -732,7 +756,7 @@ async fn overload_answers_429_for_a_full_queue_and_503_for_busy_solvers_never_a_
         compute_concurrency: 1,
         compute_backlog: 0,
         request_timeout: Duration::from_secs(300),
-        ..settings(&dir.0)
+        ..slow_settings(&dir.0)
     })
     .await;
     let id = s.create_brewer().await;
@@ -768,9 +792,7 @@ async fn overload_answers_429_for_a_full_queue_and_503_for_busy_solvers_never_a_
     let slow = {
         let (http, url) = (
             s.http.clone(),
-            s.url(&format!(
-                "/v1/tires/{id}/inflation?pressure=95&route=direct"
-            )),
+            s.url(&format!("/v1/tires/{id}/inflation?{SLOW_QUERY}")),
         );
         tokio::spawn(async move { http.get(url).send().await.unwrap().status() })
     };

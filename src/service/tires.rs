@@ -19,6 +19,7 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::Json;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, RwLock};
 use utoipa::{IntoParams, ToSchema};
 
@@ -30,14 +31,17 @@ pub struct TireEntry {
     /// The spec's default grid.
     pub grid: Grid,
     pub created_ms: i64,
+    /// Position in creation order (timestamps tie within a millisecond).
+    order: u64,
 }
 
 pub struct Tires {
     map: RwLock<HashMap<Arc<str>, Arc<TireEntry>>>,
     store: Arc<dyn TireStore>,
+    next_order: AtomicU64,
 }
 
-fn entry(spec: TireSpec, created_ms: i64) -> Result<TireEntry, ApiError> {
+fn entry(spec: TireSpec, created_ms: i64, order: u64) -> Result<TireEntry, ApiError> {
     let tire = spec.validate()?;
     let grid = spec.grid()?;
     Ok(TireEntry {
@@ -46,6 +50,7 @@ fn entry(spec: TireSpec, created_ms: i64) -> Result<TireEntry, ApiError> {
         tire,
         grid,
         created_ms,
+        order,
     })
 }
 
@@ -54,10 +59,10 @@ impl Tires {
     /// grew stricter since it was stored) is logged and left out.
     pub async fn load(store: Arc<dyn TireStore>) -> anyhow::Result<Self> {
         let mut map = HashMap::new();
-        for rec in store.tires().await? {
+        for (order, rec) in (0..).zip(store.tires().await?) {
             match TireSpec::from_json(rec.spec_json.as_bytes())
                 .map_err(|e| e.to_string())
-                .and_then(|s| entry(s, rec.created_ms).map_err(|e| e.problem().detail))
+                .and_then(|s| entry(s, rec.created_ms, order).map_err(|e| e.problem().detail))
             {
                 Ok(e) => {
                     map.insert(Arc::clone(&e.id), Arc::new(e));
@@ -69,6 +74,7 @@ impl Tires {
         }
         tracing::info!(tires = map.len(), "tires loaded");
         Ok(Self {
+            next_order: AtomicU64::new(map.len() as u64),
             map: RwLock::new(map),
             store,
         })
@@ -100,11 +106,7 @@ impl Tires {
             .values()
             .cloned()
             .collect();
-        all.sort_by(|a, b| {
-            a.created_ms
-                .cmp(&b.created_ms)
-                .then_with(|| a.id.cmp(&b.id))
-        });
+        all.sort_by_key(|e| e.order);
         all
     }
 }
@@ -219,7 +221,11 @@ pub async fn create(
         return Ok((StatusCode::OK, location(&id), Json(summary(&existing))));
     }
     let created_ms = now_ms();
-    let e = state.compute.run(move || entry(spec, created_ms)).await??;
+    let order = state.tires.next_order.fetch_add(1, Ordering::Relaxed);
+    let e = state
+        .compute
+        .run(move || entry(spec, created_ms, order))
+        .await??;
     let rec = TireRecord {
         id: e.id.to_string(),
         spec_json: serde_json::to_string(&e.spec).map_err(ApiError::internal)?,

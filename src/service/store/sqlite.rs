@@ -211,8 +211,7 @@ impl TireStore for SqliteStore {
 
     fn tires(&self) -> BoxFuture<'_, StoreResult<Vec<TireRecord>>> {
         self.call(|c| {
-            let mut st =
-                c.prepare("SELECT id, spec, created_ms FROM tires ORDER BY created_ms, id")?;
+            let mut st = c.prepare("SELECT id, spec, created_ms FROM tires ORDER BY rowid")?;
             let rows = st.query_map([], |r| {
                 Ok(TireRecord {
                     id: r.get(0)?,
@@ -248,7 +247,7 @@ impl JobStore for SqliteStore {
         self.call(|c| {
             let tx = c.transaction()?;
             let next: Option<(String, String)> =
-                tx.query_row("SELECT id, input FROM jobs WHERE state = 'queued' ORDER BY created_ms, id LIMIT 1", [], |r| Ok((r.get(0)?, r.get(1)?))).optional()?;
+                tx.query_row("SELECT id, input FROM jobs WHERE state = 'queued' ORDER BY created_ms, rowid LIMIT 1", [], |r| Ok((r.get(0)?, r.get(1)?))).optional()?;
             let Some((id, input_json)) = next else { return Ok(None) };
             tx.execute(
                 "UPDATE jobs SET state = 'running', started_ms = ?2, attempts = attempts + 1, progress = NULL WHERE id = ?1 AND state = 'queued'",
@@ -375,7 +374,7 @@ impl JobStore for SqliteStore {
         limit: usize,
     ) -> BoxFuture<'_, StoreResult<Vec<JobRecord>>> {
         self.call(move |c| {
-            let mut st = c.prepare(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE ?1 IS NULL OR state = ?1 ORDER BY created_ms DESC, id DESC LIMIT ?2"))?;
+            let mut st = c.prepare(&format!("SELECT {JOB_COLUMNS} FROM jobs WHERE ?1 IS NULL OR state = ?1 ORDER BY created_ms DESC, rowid DESC LIMIT ?2"))?;
             let rows = st.query_map(params![state.map(JobState::as_str), limit], job_row)?;
             rows.collect()
         })
