@@ -395,7 +395,7 @@ paths:
     post:
       tags:
       - solves
-      summary: 'Axle forces for a pressure and a vertical load (not implemented yet: 501).'
+      summary: 'Axle forces for a pressure and a vertical load (not served yet: 501).'
       operationId: post_axle_force
       parameters:
       - name: id
@@ -430,7 +430,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '501':
-          description: The loaded-tire physics is not implemented yet
+          description: 'Not served yet: the service does not run the loaded-tire solve on this route'
           content:
             application/problem+json:
               schema:

@@ -1084,7 +1084,7 @@ async fn bad_inputs_get_problem_json_naming_the_field() {
     assert!(p["detail"]
         .as_str()
         .unwrap()
-        .contains("not implemented yet"));
+        .contains("not served over HTTP yet"));
     let p = problem(
         s.post(&axle, &json!({ "pressure": 95, "vertical_load": -1 }))
             .await,

@@ -1,5 +1,6 @@
 //! The synchronous solves of a stored tire: inflation, plots, and the axle-force
-//! route reserved for the loaded-tire physics.
+//! route, whose request and answer are fixed while it answers 501 (the service does
+//! not run the loaded-tire solve yet).
 //!
 //! An inflation answer comes, cheapest first, from the rendered-report cache, from a
 //! cached factorization plus one back-substitution, or from a new factorization
@@ -257,13 +258,13 @@ pub struct AxleForceRequest {
     pub route: RouteSpec,
 }
 
-/// Axle forces for a pressure and a vertical load (not implemented yet: 501).
+/// Axle forces for a pressure and a vertical load (not served yet: 501).
 #[utoipa::path(post, path = "/v1/tires/{id}/axle-force", operation_id = "post_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
     responses(
         (status = 200, description = "Axle forces (the schema of the loaded-tire answer; served once the service wires that physics)", body = AxleReport),
         (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Bad field", body = Problem, content_type = "application/problem+json"),
-        (status = 501, description = "The loaded-tire physics is not implemented yet", body = Problem, content_type = "application/problem+json"),
+        (status = 501, description = "Not served yet: the service does not run the loaded-tire solve on this route", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn axle_force(
     State(state): State<AppState>,
@@ -290,8 +291,9 @@ pub async fn axle_force(
         state.settings.cache_bytes,
     )?;
     Err(ApiError::not_implemented(
-        "axle forces need the loaded-tire physics (road contact and the nonlinear deflection it brings), which is not implemented yet; \
-         the request was valid, and the route and its schema will stay as they are",
+        "axle forces are not served over HTTP yet: the service does not run the loaded-tire solve (road contact about the inflated state) \
+         on this route; `carcass load` computes it from the command line. The request was valid, and the route and its answer's schema \
+         (AxleReport) will stay as they are",
     ))
 }
 
