@@ -220,6 +220,14 @@ impl RoadContact {
         Ok(rc)
     }
 
+    /// Bytes held (for cache budgets): the prestressed system, the compliance and the
+    /// inflated state.
+    pub fn bytes(&self) -> usize {
+        let spectrum = |s: &Spectrum| s.harmonics.values().map(|h| h.len() * 16).sum::<usize>();
+        let inflation = spectrum(&self.inflation.displacements) + spectrum(&self.inflation.fields) + spectrum(&self.inflation.loads) + spectrum(&self.inflation.reactions);
+        self.system.bytes() + self.compliance.len() * 8 + self.table.iter().map(|t| t.2.len()).sum::<usize>() + inflation + self.candidates.len() * std::mem::size_of::<Candidate>()
+    }
+
     fn c(&self, k: usize, l: usize) -> f64 {
         self.compliance[k * self.candidates.len() + l]
     }
