@@ -1,4 +1,4 @@
-//! The `carcass` command: `solve` one spec, or `serve` the HTTP API.
+//! The `carcass` command: `solve` or `load` one spec, `serve` the HTTP API, print its `openapi` document.
 
 use clap::{Parser, Subcommand};
 
@@ -17,6 +17,8 @@ enum Command {
     Load(carcass::cli::LoadArgs),
     /// Serve the HTTP API (embedded SQLite store under the data directory).
     Serve(carcass::service::ServeArgs),
+    /// Print the OpenAPI document the service serves (as in api/openapi.yaml).
+    Openapi,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -24,5 +26,9 @@ fn main() -> anyhow::Result<()> {
         Command::Solve(args) => carcass::cli::run(args),
         Command::Load(args) => carcass::cli::run_load(args),
         Command::Serve(args) => carcass::service::run(args),
+        Command::Openapi => {
+            print!("{}", carcass::service::openapi_yaml());
+            Ok(())
+        }
     }
 }
