@@ -15,17 +15,8 @@ use std::time::Instant;
 /// Arguments of `carcass solve`.
 #[derive(Debug, clap::Args)]
 pub struct SolveArgs {
-    /// Tire spec (JSON).
-    pub spec: PathBuf,
-    /// Inflation pressure in the spec's units (overrides the spec's loads.pressure).
-    #[arg(long)]
-    pub pressure: Option<f64>,
-    /// Grid as N_PHIxN_XI, e.g. 61x180 (overrides the spec's grid).
-    #[arg(long)]
-    pub grid: Option<String>,
-    /// Solution route.
-    #[arg(long, value_enum, default_value = "fourier")]
-    pub route: RouteArg,
+    #[command(flatten)]
+    pub case: CaseArgs,
     /// Directory for fields (JSON, CSV) and plots (SVG).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -35,6 +26,56 @@ pub struct SolveArgs {
     /// Detail of the JSON printed with --json.
     #[arg(long, value_enum, default_value = "summary")]
     pub detail: DetailArg,
+}
+
+/// What both commands take: the spec and how to discretise it.
+#[derive(Debug, clap::Args)]
+pub struct CaseArgs {
+    /// Tire spec (JSON).
+    pub spec: PathBuf,
+    /// Inflation pressure in the spec's units (default: the spec's loads.pressure).
+    #[arg(long)]
+    pub pressure: Option<f64>,
+    /// Grid as N_PHIxN_XI, e.g. 61x180 (default: the spec's grid).
+    #[arg(long)]
+    pub grid: Option<String>,
+    /// Solution route.
+    #[arg(long, value_enum, default_value = "fourier")]
+    pub route: RouteArg,
+}
+
+/// A spec read, validated and resolved against its command-line overrides.
+struct Case {
+    spec: TireSpec,
+    tire: crate::core::tire::Tire,
+    grid: Grid,
+    route: Route,
+}
+
+impl CaseArgs {
+    fn resolve(&self) -> anyhow::Result<Case> {
+        let path = self.spec.display();
+        let bytes = std::fs::read(&self.spec).with_context(|| format!("reading {path}"))?;
+        let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+        let mut tire = spec.validate().map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+        if let Some(p) = self.pressure {
+            if !p.is_finite() {
+                bail!("--pressure must be a finite number");
+            }
+            tire.loads.pressure = p;
+        }
+        let grid = match &self.grid {
+            Some(g) => parse_grid(g)?,
+            None => spec.grid()?,
+        };
+        let route = match self.route {
+            RouteArg::Fourier => RouteSpec::Fourier,
+            RouteArg::Direct => RouteSpec::Direct,
+        }
+        .into();
+        grid.check_budget(route, CLI_BUDGET)?;
+        Ok(Case { spec, tire, grid, route })
+    }
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -62,25 +103,7 @@ pub fn parse_grid(s: &str) -> anyhow::Result<Grid> {
 const CLI_BUDGET: u64 = 8 << 30;
 
 pub fn run(args: SolveArgs) -> anyhow::Result<()> {
-    let bytes = std::fs::read(&args.spec).with_context(|| format!("reading {}", args.spec.display()))?;
-    let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
-    let mut tire = spec.validate().map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
-    if let Some(p) = args.pressure {
-        if !p.is_finite() {
-            bail!("--pressure must be a finite number");
-        }
-        tire.loads.pressure = p;
-    }
-    let grid = match &args.grid {
-        Some(g) => parse_grid(g)?,
-        None => spec.grid()?,
-    };
-    let route: Route = match args.route {
-        RouteArg::Fourier => RouteSpec::Fourier,
-        RouteArg::Direct => RouteSpec::Direct,
-    }
-    .into();
-    grid.check_budget(route, CLI_BUDGET)?;
+    let Case { spec, tire, grid, route } = args.case.resolve()?;
     let t0 = Instant::now();
     let system = System::build(&tire, grid, route, &mut Silent)?;
     let t_build = t0.elapsed();
@@ -197,11 +220,8 @@ pub fn write_outputs(dir: &std::path::Path, system: &System, sol: &Solution, uni
 /// Arguments of `carcass load`.
 #[derive(Debug, clap::Args)]
 pub struct LoadArgs {
-    /// Tire spec (JSON).
-    pub spec: PathBuf,
-    /// Inflation pressure in the spec's units (default: the spec's loads.pressure).
-    #[arg(long)]
-    pub pressure: Option<f64>,
+    #[command(flatten)]
+    pub case: CaseArgs,
     /// Vertical loads, comma-separated (each a separate answer).
     #[arg(long, value_delimiter = ',', conflicts_with = "deflection", required_unless_present = "deflection")]
     pub load: Vec<f64>,
@@ -214,10 +234,6 @@ pub struct LoadArgs {
     /// Distance from the mid-surface out to the contact surface.
     #[arg(long, default_value_t = 0.0)]
     pub tread_offset: f64,
-    #[arg(long)]
-    pub grid: Option<String>,
-    #[arg(long, value_enum, default_value = "fourier")]
-    pub route: RouteArg,
     /// Directory for the report (JSON) and plots (SVG) of the last answer.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -240,19 +256,8 @@ pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     use crate::core::contact::{ContactSetup, Drive, RoadContact};
     use crate::report::AxleReport;
-    let bytes = std::fs::read(&args.spec).with_context(|| format!("reading {}", args.spec.display()))?;
-    let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
-    let tire = spec.validate().map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
-    let pressure = args.pressure.unwrap_or(tire.loads.pressure);
-    let grid = match &args.grid {
-        Some(g) => parse_grid(g)?,
-        None => spec.grid()?,
-    };
-    let route: Route = match args.route {
-        RouteArg::Fourier => RouteSpec::Fourier,
-        RouteArg::Direct => RouteSpec::Direct,
-    }
-    .into();
+    let Case { spec, tire, grid, route } = args.case.resolve()?;
+    let pressure = tire.loads.pressure;
     let drives: Vec<Drive> = if args.deflection.is_empty() { args.load.iter().map(|&f| Drive::Load(f)).collect() } else { args.deflection.iter().map(|&d| Drive::Deflection(d)).collect() };
     let window = args.max_deflection.unwrap_or_else(|| {
         let asked = args.deflection.iter().cloned().fold(0.0, f64::max);
