@@ -234,6 +234,10 @@ pub struct LoadArgs {
     /// Distance from the mid-surface out to the contact surface.
     #[arg(long, default_value_t = 0.0)]
     pub tread_offset: f64,
+    /// Vertical stiffness against pressure instead: these pressures, comma-separated,
+    /// each at the one --load given.
+    #[arg(long, value_delimiter = ',', requires = "load")]
+    pub stiffness_vs_pressure: Vec<f64>,
     /// Directory for the report (JSON) and plots (SVG) of the last answer.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -263,6 +267,18 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
         let asked = args.deflection.iter().cloned().fold(0.0, f64::max);
         if asked > 0.0 { 1.25 * asked } else { default_window(&tire) }
     });
+    if !args.stiffness_vs_pressure.is_empty() {
+        let [load] = args.load[..] else { bail!("--stiffness-vs-pressure needs exactly one --load") };
+        let setup = ContactSetup { grid, route, tread_offset: args.tread_offset, max_deflection: window };
+        let curve = crate::core::contact::stiffness_vs_pressure(&tire, &setup, &args.stiffness_vs_pressure, load, &mut Silent)?;
+        let u = tire.units;
+        println!("vertical stiffness at {load} {}: grid {} x {}", u.force(), grid.n_phi, grid.n_xi);
+        println!("  {:>14} {:>18} {:>16}", format!("pressure [{}]", u.pressure()), format!("k [{}/{}]", u.force(), u.length()), format!("deflection [{}]", u.length()));
+        for (p, k, d) in curve {
+            println!("  {p:>14.2} {k:>18.1} {d:>16.4}");
+        }
+        return Ok(());
+    }
     let t0 = Instant::now();
     let setup = ContactSetup { grid, route, tread_offset: args.tread_offset, max_deflection: window };
     let rc = RoadContact::build(&tire, pressure, &setup, &mut Silent)?;
