@@ -10,8 +10,7 @@ info:
     path or query parameter where one is to blame), `not-found` (404), `method-not-allowed` (405),
     `conflict` (409), `body-too-large` (413), `unsupported-media-type` (415), `queue-full` (429, with
     Retry-After), `internal` (500), `interrupted` (a job's error after repeated crashes),
-    `not-implemented` (501), `overloaded`, `shutting-down`, `not-ready` (503, with Retry-After),
-    `timeout` (504).
+    `overloaded`, `shutting-down`, `not-ready` (503, with Retry-After), `timeout` (504).
 
     Every response carries `x-request-id` (the request's own, when it sent one), under which the
     service logs.
@@ -373,7 +372,7 @@ paths:
     delete:
       tags:
       - tires
-      summary: Delete a tire and drop its cached factorizations and reports. Jobs keep their own copy of the spec.
+      summary: Delete a tire and drop its cached factorizations, prepared contacts and reports. Jobs keep their own copy of the spec.
       operationId: delete_tire
       parameters:
       - name: id
@@ -392,10 +391,123 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
   /v1/tires/{id}/axle-force:
+    get:
+      tags:
+      - solves
+      summary: |-
+        Axle forces for a pressure and a vertical load or deflection (query parameters;
+        the form for curl and load tests).
+      operationId: get_axle_force
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      - name: pressure
+        in: query
+        description: Inflation pressure in the tire's units, positive.
+        required: true
+        schema:
+          type: number
+          format: double
+      - name: vertical_load
+        in: query
+        description: Vertical load in the tire's force units, positive; or give `deflection`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: deflection
+        in: query
+        description: Deflection from the inflated free shape, positive; or give `vertical_load`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: n_phi
+        in: query
+        description: Meridian nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: n_xi
+        in: query
+        description: Circumferential nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: route
+        in: query
+        required: false
+        schema:
+          type: string
+          description: 'Which way to solve: one banded system per harmonic, or the paper''s full grid.'
+          enum:
+          - fourier
+          - direct
+      - name: tread_offset
+        in: query
+        description: Mid-surface to contact surface along the normal, not negative (default 0).
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: max_deflection
+        in: query
+        description: Largest deflection the contact window covers (default 35% of the section height).
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: detail
+        in: query
+        description: Detail of the answer (a figure is the same at every detail).
+        required: false
+        schema:
+          type: string
+          description: How much of a loaded answer to return.
+          enum:
+          - summary
+          - profile
+      responses:
+        '200':
+          description: Axle forces, contact patch, checks; `x-carcass-cache` says whether the prepared contact (the pressure's factorization) was cached, `x-carcass-report-cache` whether the answer was
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/AxleReport'
+        '404':
+          description: No such tire
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad parameter (both or neither of vertical_load and deflection, a load beyond the contact window), grid over the budget, or supports that leave the tire free
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '504':
+          description: Took longer than the request timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
     post:
       tags:
       - solves
-      summary: 'Axle forces for a pressure and a vertical load (not served yet: 501).'
+      summary: Axle forces for a pressure and a vertical load or deflection.
       operationId: post_axle_force
       parameters:
       - name: id
@@ -412,11 +524,17 @@ paths:
         required: true
       responses:
         '200':
-          description: Axle forces (the schema of the loaded-tire answer; served once the service wires that physics)
+          description: Axle forces, contact patch, checks; `x-carcass-cache` says whether the prepared contact (the pressure's factorization) was cached, `x-carcass-report-cache` whether the answer was
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/AxleReport'
+        '400':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such tire
           content:
@@ -424,13 +542,134 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Bad field
+          description: Bad field (both or neither of vertical_load and deflection, a load beyond the contact window), grid over the budget, or supports that leave the tire free
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '501':
-          description: 'Not served yet: the service does not run the loaded-tire solve on this route'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '504':
+          description: Took longer than the request timeout
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/tires/{id}/axle-force/plots/{file}:
+    get:
+      tags:
+      - plots
+      summary: |-
+        One figure of the loaded tire, as SVG: `contact-patch` (the contact pressure in
+        the road plane) or `loaded-cross-section` (the section through the patch). The
+        query is the axle-force answer's.
+      operationId: get_axle_plot
+      parameters:
+      - name: id
+        in: path
+        description: Tire id
+        required: true
+        schema:
+          type: string
+      - name: file
+        in: path
+        description: 'Figure name with `.svg`: `contact-patch.svg` or `loaded-cross-section.svg`'
+        required: true
+        schema:
+          type: string
+      - name: pressure
+        in: query
+        description: Inflation pressure in the tire's units, positive.
+        required: true
+        schema:
+          type: number
+          format: double
+      - name: vertical_load
+        in: query
+        description: Vertical load in the tire's force units, positive; or give `deflection`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: deflection
+        in: query
+        description: Deflection from the inflated free shape, positive; or give `vertical_load`.
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: n_phi
+        in: query
+        description: Meridian nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: n_xi
+        in: query
+        description: Circumferential nodes; the tire's own grid when absent.
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+      - name: route
+        in: query
+        required: false
+        schema:
+          type: string
+          description: 'Which way to solve: one banded system per harmonic, or the paper''s full grid.'
+          enum:
+          - fourier
+          - direct
+      - name: tread_offset
+        in: query
+        description: Mid-surface to contact surface along the normal, not negative (default 0).
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: max_deflection
+        in: query
+        description: Largest deflection the contact window covers (default 35% of the section height).
+        required: false
+        schema:
+          type: number
+          format: double
+      - name: detail
+        in: query
+        description: Detail of the answer (a figure is the same at every detail).
+        required: false
+        schema:
+          type: string
+          description: How much of a loaded answer to return.
+          enum:
+          - summary
+          - profile
+      responses:
+        '200':
+          description: An SVG document; `x-carcass-cache` says whether the prepared contact was cached
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '404':
+          description: No such tire or figure
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad parameter
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Solver slots and backlog full; see Retry-After
           content:
             application/problem+json:
               schema:
@@ -578,7 +817,7 @@ paths:
     get:
       tags:
       - plots
-      summary: The figures a tire's inflation can be drawn as.
+      summary: 'The figures a tire can be drawn as: its inflation''s, then the loaded tire''s.'
       operationId: list_plots
       parameters:
       - name: id
@@ -704,27 +943,63 @@ components:
         residual:
           type: number
           format: double
+    AxleDetail:
+      type: string
+      description: How much of a loaded answer to return.
+      enum:
+      - summary
+      - profile
     AxleForceRequest:
       type: object
       description: Axle forces of a tire inflated and pressed on a flat road.
       required:
       - pressure
-      - vertical_load
       properties:
+        deflection:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Deflection from the inflated free shape in the tire's length units, positive.
+            Give this or `vertical_load`.
+        detail:
+          $ref: '#/components/schemas/AxleDetail'
         grid:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/GridSpec'
+            description: Grid of the solve; the tire's own when absent.
+        max_deflection:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Largest deflection the contact window covers, positive, at most 87.5% of the
+            section height; 35% of the section height when absent.
         pressure:
           type: number
           format: double
           description: Inflation pressure in the tire's units, positive.
         route:
           $ref: '#/components/schemas/RouteSpec'
-        vertical_load:
-          type: number
+        tread_offset:
+          type:
+          - number
+          - 'null'
           format: double
-          description: Vertical load on the axle in the tire's force units, not negative.
+          description: |-
+            Distance from the mid-surface out to the contact surface along the normal
+            (the tread), not negative; 0 when absent.
+        vertical_load:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Vertical load on the axle in the tire's force units, positive. Give this or
+            `deflection`.
       additionalProperties: false
     AxleReport:
       type: object
@@ -947,14 +1222,16 @@ components:
         degree of freedom "fixed" or "free".
     FigureLink:
       type: object
-      description: A figure of a tire's inflation.
+      description: A figure of a tire, inflated or loaded.
       required:
       - name
       - href
       properties:
         href:
           type: string
-          description: The SVG; add `?pressure=` (and optionally n_phi, n_xi, route).
+          description: |-
+            The SVG; add `?pressure=` (and optionally n_phi, n_xi, route), and for the
+            loaded figures (under `axle-force`) also `vertical_load=` or `deflection=`.
         name:
           type: string
     FigureList:
@@ -1843,8 +2120,12 @@ components:
       required:
       - self
       - inflation
+      - axle_force
       - plots
       properties:
+        axle_force:
+          type: string
+          description: GET with `?pressure=` and `vertical_load=` or `deflection=`, or POST an `AxleForceRequest`.
         inflation:
           type: string
           description: GET with `?pressure=`, or POST an `InflationRequest`.

@@ -17,7 +17,7 @@ use super::error::ApiError;
 use super::jobs::runner::MAX_ATTEMPTS;
 use super::store::sqlite::SqliteStore;
 use super::store::JobStore;
-use super::{health, inflation, jobs, tires, AppState};
+use super::{axle, health, inflation, jobs, tires, AppState};
 use anyhow::Context;
 use axum::extract::{MatchedPath, Request, State};
 use axum::http::HeaderValue;
@@ -142,7 +142,11 @@ pub fn router(state: AppState) -> Router {
             "/v1/tires/{id}/inflation",
             get(inflation::inflate_query).post(inflation::inflate_body),
         )
-        .route("/v1/tires/{id}/axle-force", post(inflation::axle_force))
+        .route(
+            "/v1/tires/{id}/axle-force",
+            get(axle::axle_force_query).post(axle::axle_force_body),
+        )
+        .route("/v1/tires/{id}/axle-force/plots/{file}", get(axle::plot))
         .route("/v1/tires/{id}/plots", get(inflation::plots))
         .route("/v1/tires/{id}/plots/{file}", get(inflation::plot))
         .route("/v1/jobs", post(jobs::submit).get(jobs::list))

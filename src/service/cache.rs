@@ -1,21 +1,29 @@
-//! Caches of the request path: factorized systems, and rendered reports.
+//! Caches of the request path: values that are expensive to build, and rendered
+//! answers.
 //!
-//! [`SystemCache`] holds factorized [`System`]s by [`SystemKey`] = (tire id, grid,
-//! route): with today's linear physics the stiffness depends on nothing else. (A
-//! prestressed, pressure-dependent stiffness will add the pressure to the key.) It is
-//! bounded by a byte budget measured with [`System::bytes`], least recently used out
-//! first. Concurrent requests for a system being built wait for that one build
-//! (single flight); the build runs in a task of its own, so it completes and lands in
-//! the cache even when every caller has gone away.
+//! A [`BuildCache`] holds built values by key, bounded by a byte budget measured with
+//! [`Weighed::bytes`], least recently used out first. Concurrent requests for a value
+//! being built wait for that one build (single flight); the build runs in a task of
+//! its own, so it completes and lands in the cache even when every caller has gone
+//! away. There are two:
+//! - [`SystemCache`]: factorized [`System`]s by [`SystemKey`] = (tire id, grid,
+//!   route). The elastic stiffness depends on nothing else, so one factorization
+//!   serves inflation answers at every pressure.
+//! - [`ContactCache`]: prepared [`RoadContact`]s by [`ContactKey`] = (tire id,
+//!   pressure, [`ContactSetup`]). The prestressed stiffness depends on the inflation
+//!   pressure and the contact window on the setup, so a load request at a cached
+//!   pressure and setup is one contact solve, with no factorization.
 //!
-//! [`ReportCache`] holds the rendered JSON of inflation answers by [`ReportKey`]. A
-//! back-substitution plus report of the Brewer tire at 61 x 180 takes about 170 us of
-//! CPU, more than the whole budget of a request at the target rate on this machine;
-//! the solve is deterministic, so the same (system, pressure, detail) gives the same
-//! bytes and a repeated request is answered from here without touching the solver.
+//! [`ReportCache`] holds the rendered JSON of inflation and axle-force answers by
+//! [`ReportKey`]. A back-substitution plus report of the Brewer tire at 61 x 180 takes
+//! about 170 us of CPU, more than the whole budget of a request at the target rate on
+//! this machine (a contact solve takes milliseconds); the solves are deterministic,
+//! so the same key gives the same bytes and a repeated request is answered from here
+//! without touching the solver.
 
 use super::error::ApiError;
-use super::metrics::Metrics;
+use super::metrics::{CacheMetrics, Metrics};
+use crate::core::contact::{ContactSetup, Drive, RoadContact};
 use crate::core::grid::{Grid, Route};
 use crate::core::solve::System;
 use crate::report::Detail;
@@ -83,7 +91,36 @@ impl<K: Hash + Eq, V: Clone> ByteLru<K, V> {
     }
 }
 
-/// What the stiffness, and so the factorization, depends on.
+/// The bits of a number as a key, -0 folded into +0.
+fn bits(x: f64) -> u64 {
+    (x + 0.0).to_bits()
+}
+
+/// A value a [`BuildCache`] keeps, with what it weighs against the budget.
+pub trait Weighed: Send + Sync + 'static {
+    fn bytes(&self) -> usize;
+}
+
+impl Weighed for System {
+    fn bytes(&self) -> usize {
+        System::bytes(self)
+    }
+}
+
+impl Weighed for RoadContact {
+    fn bytes(&self) -> usize {
+        RoadContact::bytes(self)
+    }
+}
+
+/// A key of a [`BuildCache`]: the tire it belongs to (dropped with the tire) and the
+/// span its build is traced in.
+pub trait BuildKey: Clone + Eq + Hash + Send + Sync + 'static {
+    fn tire(&self) -> &str;
+    fn span(&self) -> tracing::Span;
+}
+
+/// What the elastic stiffness, and so the factorization, depends on.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct SystemKey {
     pub tire: Arc<str>,
@@ -91,7 +128,60 @@ pub struct SystemKey {
     pub route: Route,
 }
 
-/// How a system was obtained.
+impl BuildKey for SystemKey {
+    fn tire(&self) -> &str {
+        &self.tire
+    }
+
+    fn span(&self) -> tracing::Span {
+        tracing::info_span!("build", tire = %self.tire, n_phi = self.grid.n_phi, n_xi = self.grid.n_xi, route = self.route.name())
+    }
+}
+
+/// What a prepared road contact depends on: the tire, the inflation pressure (the
+/// prestress) and the [`ContactSetup`] (grid, route, contact surface, window).
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ContactKey {
+    pub tire: Arc<str>,
+    pub grid: Grid,
+    pub route: Route,
+    pressure: u64,
+    tread_offset: u64,
+    max_deflection: u64,
+}
+
+impl ContactKey {
+    pub fn new(tire: Arc<str>, pressure: f64, setup: &ContactSetup) -> Self {
+        Self {
+            tire,
+            grid: setup.grid,
+            route: setup.route,
+            pressure: bits(pressure),
+            tread_offset: bits(setup.tread_offset),
+            max_deflection: bits(setup.max_deflection),
+        }
+    }
+}
+
+impl BuildKey for ContactKey {
+    fn tire(&self) -> &str {
+        &self.tire
+    }
+
+    fn span(&self) -> tracing::Span {
+        tracing::info_span!(
+            "contact_build",
+            tire = %self.tire,
+            pressure = f64::from_bits(self.pressure),
+            n_phi = self.grid.n_phi,
+            n_xi = self.grid.n_xi,
+            route = self.route.name(),
+            max_deflection = f64::from_bits(self.max_deflection)
+        )
+    }
+}
+
+/// How a built value was obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Lookup {
     /// It was in the cache.
@@ -112,17 +202,25 @@ impl Lookup {
     }
 }
 
-type Built = Option<Result<Arc<System>, ApiError>>;
+type Built<V> = Option<Result<Arc<V>, ApiError>>;
 
-struct Systems {
-    ready: ByteLru<SystemKey, Arc<System>>,
-    building: HashMap<SystemKey, watch::Receiver<Built>>,
+struct Flights<K, V> {
+    ready: ByteLru<K, Arc<V>>,
+    building: HashMap<K, watch::Receiver<Built<V>>>,
 }
 
-pub struct SystemCache {
-    inner: Mutex<Systems>,
-    metrics: Arc<Metrics>,
+/// Built values by key: single flight, LRU by bytes.
+pub struct BuildCache<K, V> {
+    inner: Mutex<Flights<K, V>>,
+    metrics: CacheMetrics,
+    /// What the values are, for logs and errors.
+    what: &'static str,
 }
+
+/// Factorized elastic systems.
+pub type SystemCache = BuildCache<SystemKey, System>;
+/// Inflated, prestressed tires prepared for road contact.
+pub type ContactCache = BuildCache<ContactKey, RoadContact>;
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     // The guarded maps stay consistent at every await-free step, so a panic elsewhere
@@ -130,52 +228,53 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-impl SystemCache {
-    pub fn new(budget: u64, metrics: Arc<Metrics>) -> Self {
+impl<K: BuildKey, V: Weighed> BuildCache<K, V> {
+    pub fn new(budget: u64, metrics: CacheMetrics, what: &'static str) -> Self {
         let budget = usize::try_from(budget).unwrap_or(usize::MAX);
         Self {
-            inner: Mutex::new(Systems {
+            inner: Mutex::new(Flights {
                 ready: ByteLru::new(budget),
                 building: HashMap::new(),
             }),
             metrics,
+            what,
         }
     }
 
-    /// The cached system for `key`, if any, without building one.
-    pub fn peek(&self, key: &SystemKey) -> Option<Arc<System>> {
+    /// The cached value for `key`, if any, without building one.
+    pub fn peek(&self, key: &K) -> Option<Arc<V>> {
         lock(&self.inner).ready.get(key)
     }
 
-    /// The system for `key`: from the cache, from a build already under way, or from
-    /// a new build by `build`, run in a task of its own.
+    /// The value for `key`: from the cache, from a build already under way, or from a
+    /// new build by `build`, run in a task of its own.
     pub async fn get_or_build<F, Fut>(
         self: &Arc<Self>,
-        key: SystemKey,
+        key: K,
         build: F,
-    ) -> Result<(Arc<System>, Lookup), ApiError>
+    ) -> Result<(Arc<V>, Lookup), ApiError>
     where
         F: FnOnce() -> Fut,
-        Fut: Future<Output = Result<System, ApiError>> + Send + 'static,
+        Fut: Future<Output = Result<V, ApiError>> + Send + 'static,
     {
         let (rx, lookup) = {
             let mut inner = lock(&self.inner);
-            if let Some(system) = inner.ready.get(&key) {
-                self.metrics.cache_hits.increment(1);
-                return Ok((system, Lookup::Hit));
+            if let Some(value) = inner.ready.get(&key) {
+                self.metrics.hits.increment(1);
+                return Ok((value, Lookup::Hit));
             }
             match inner.building.get(&key) {
                 Some(rx) => {
-                    self.metrics.cache_joins.increment(1);
+                    self.metrics.joins.increment(1);
                     (rx.clone(), Lookup::Joined)
                 }
                 None => {
-                    self.metrics.cache_misses.increment(1);
+                    self.metrics.misses.increment(1);
                     let (tx, rx) = watch::channel(None);
                     inner.building.insert(key.clone(), rx.clone());
                     let this = Arc::clone(self);
                     let work = build();
-                    let span = tracing::info_span!("build", tire = %key.tire, n_phi = key.grid.n_phi, n_xi = key.grid.n_xi, route = key.route.name());
+                    let span = key.span();
                     tokio::spawn(
                         async move {
                             let result = work.await.map(Arc::new);
@@ -191,61 +290,97 @@ impl SystemCache {
         let mut rx = rx;
         let outcome = rx.wait_for(Option::is_some).await.map(|v| v.clone());
         match outcome {
-            Ok(Some(result)) => result.map(|s| (s, lookup)),
-            _ => Err(ApiError::internal(
-                "a factorization task ended without an answer",
-            )),
+            Ok(Some(result)) => result.map(|v| (v, lookup)),
+            _ => Err(ApiError::internal(format!(
+                "a {} build ended without an answer",
+                self.what
+            ))),
         }
     }
 
-    fn finish(&self, key: SystemKey, result: &Result<Arc<System>, ApiError>) {
+    fn finish(&self, key: K, result: &Result<Arc<V>, ApiError>) {
         let mut inner = lock(&self.inner);
         inner.building.remove(&key);
-        if let Ok(system) = result {
-            let bytes = system.bytes();
-            match inner.ready.insert(key, Arc::clone(system), bytes) {
-                Some(evicted) => self.metrics.cache_evictions.increment(evicted as u64),
+        if let Ok(value) = result {
+            let bytes = value.bytes();
+            match inner.ready.insert(key, Arc::clone(value), bytes) {
+                Some(evicted) => self.metrics.evictions.increment(evicted as u64),
                 None => tracing::warn!(
                     bytes,
                     budget = inner.ready.budget,
-                    "factorization is over the cache budget by itself; not cached"
+                    what = self.what,
+                    "over the cache budget by itself; not cached"
                 ),
             }
-            self.metrics.cache_bytes.set(inner.ready.bytes as f64);
-            self.metrics.cache_entries.set(inner.ready.map.len() as f64);
+            self.gauge(&inner);
         }
     }
 
-    /// Drops every system of a tire.
+    fn gauge(&self, inner: &Flights<K, V>) {
+        self.metrics.bytes.set(inner.ready.bytes as f64);
+        self.metrics.entries.set(inner.ready.map.len() as f64);
+    }
+
+    /// Drops every value of a tire.
     pub fn remove_tire(&self, tire: &str) {
         let mut inner = lock(&self.inner);
-        inner.ready.retain(|k| &*k.tire != tire);
-        self.metrics.cache_bytes.set(inner.ready.bytes as f64);
-        self.metrics.cache_entries.set(inner.ready.map.len() as f64);
+        inner.ready.retain(|k| k.tire() != tire);
+        self.gauge(&inner);
     }
 }
 
-/// What a rendered inflation answer depends on.
+/// What a rendered answer depends on.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct ReportKey {
-    pub system: SystemKey,
-    /// The pressure's bits (-0 folded into +0).
-    pressure_bits: u64,
-    /// The detail level (`Detail` itself is not `Hash`).
-    detail: u8,
+pub enum ReportKey {
+    /// An inflation answer: the system, the pressure's bits and the detail.
+    Inflation {
+        system: SystemKey,
+        pressure: u64,
+        detail: u8,
+    },
+    /// An axle-force answer: the prepared contact, the drive (its kind and the bits
+    /// of its value) and the detail.
+    Axle {
+        contact: ContactKey,
+        drive: (u8, u64),
+        detail: u8,
+    },
+}
+
+/// `Detail` as a key (it is not `Hash`).
+fn detail_key(detail: Detail) -> u8 {
+    match detail {
+        Detail::Summary => 0,
+        Detail::Profile => 1,
+        Detail::Full => 2,
+    }
 }
 
 impl ReportKey {
-    pub fn new(system: SystemKey, pressure: f64, detail: Detail) -> Self {
-        let detail = match detail {
-            Detail::Summary => 0,
-            Detail::Profile => 1,
-            Detail::Full => 2,
-        };
-        Self {
+    pub fn inflation(system: SystemKey, pressure: f64, detail: Detail) -> Self {
+        Self::Inflation {
             system,
-            pressure_bits: (pressure + 0.0).to_bits(),
-            detail,
+            pressure: bits(pressure),
+            detail: detail_key(detail),
+        }
+    }
+
+    pub fn axle(contact: ContactKey, drive: Drive, detail: Detail) -> Self {
+        let drive = match drive {
+            Drive::Load(f) => (0, bits(f)),
+            Drive::Deflection(d) => (1, bits(d)),
+        };
+        Self::Axle {
+            contact,
+            drive,
+            detail: detail_key(detail),
+        }
+    }
+
+    fn tire(&self) -> &str {
+        match self {
+            Self::Inflation { system, .. } => &system.tire,
+            Self::Axle { contact, .. } => &contact.tire,
         }
     }
 }
@@ -284,7 +419,7 @@ impl ReportCache {
 
     pub fn remove_tire(&self, tire: &str) {
         let mut inner = lock(&self.inner);
-        inner.retain(|k| &*k.system.tire != tire);
+        inner.retain(|k| k.tire() != tire);
         self.metrics.report_bytes.set(inner.bytes as f64);
     }
 }

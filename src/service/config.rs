@@ -10,6 +10,7 @@ use std::time::Duration;
 const DEFAULT_BIND: &str = "127.0.0.1:8080";
 const DEFAULT_DATA_DIR: &str = "./data";
 const DEFAULT_CACHE_MIB: u64 = 1024;
+const DEFAULT_CONTACT_CACHE_MIB: u64 = 1024;
 const DEFAULT_REPORT_CACHE_MIB: u64 = 64;
 const DEFAULT_WORKERS: usize = 1;
 const DEFAULT_QUEUE_CAPACITY: usize = 64;
@@ -89,6 +90,10 @@ pub struct ServeArgs {
     /// synchronous request may need; larger grids go through a job.
     #[arg(long, env = "CARCASS_CACHE_MIB", default_value_t = DEFAULT_CACHE_MIB)]
     pub cache_mib: u64,
+    /// Memory budget of the prepared-contact cache (inflated, prestressed tires ready
+    /// for road loads), MiB. Also bounds the factorization an axle-force request may need.
+    #[arg(long, env = "CARCASS_CONTACT_CACHE_MIB", default_value_t = DEFAULT_CONTACT_CACHE_MIB)]
+    pub contact_cache_mib: u64,
     /// Memory budget of the rendered-report cache, MiB (0 disables it).
     #[arg(long, env = "CARCASS_REPORT_CACHE_MIB", default_value_t = DEFAULT_REPORT_CACHE_MIB)]
     pub report_cache_mib: u64,
@@ -136,6 +141,7 @@ pub struct Settings {
     pub bind: SocketAddr,
     pub data_dir: PathBuf,
     pub cache_bytes: u64,
+    pub contact_cache_bytes: u64,
     pub report_cache_bytes: u64,
     pub workers: usize,
     pub queue_capacity: usize,
@@ -159,6 +165,7 @@ impl Default for Settings {
             bind: DEFAULT_BIND.parse().expect("a valid default address"),
             data_dir: PathBuf::from(DEFAULT_DATA_DIR),
             cache_bytes: DEFAULT_CACHE_MIB << 20,
+            contact_cache_bytes: DEFAULT_CONTACT_CACHE_MIB << 20,
             report_cache_bytes: DEFAULT_REPORT_CACHE_MIB << 20,
             workers: DEFAULT_WORKERS,
             queue_capacity: DEFAULT_QUEUE_CAPACITY,
@@ -178,6 +185,7 @@ impl From<&ServeArgs> for Settings {
             bind: a.bind,
             data_dir: a.data_dir.clone(),
             cache_bytes: a.cache_mib << 20,
+            contact_cache_bytes: a.contact_cache_mib << 20,
             report_cache_bytes: a.report_cache_mib << 20,
             workers: a.workers,
             queue_capacity: a.queue_capacity,

@@ -209,15 +209,6 @@ impl ApiError {
         )
     }
 
-    pub fn not_implemented(detail: impl Into<String>) -> Self {
-        Self::new(
-            StatusCode::NOT_IMPLEMENTED,
-            "not-implemented",
-            "Not implemented yet",
-            detail,
-        )
-    }
-
     /// A failure of ours: logs `cause` and answers a generic 500.
     pub fn internal(cause: impl std::fmt::Display) -> Self {
         tracing::error!(cause = %cause, "internal error");

@@ -1,6 +1,6 @@
-//! The synchronous solves of a stored tire: inflation, plots, and the axle-force
-//! route, whose request and answer are fixed while it answers 501 (the service does
-//! not run the loaded-tire solve yet).
+//! The synchronous inflation solves of a stored tire and their plots, and what every
+//! synchronous solve shares (checks of the common inputs, the answer from the
+//! rendered-report cache or a compute slot, figures).
 //!
 //! An inflation answer comes, cheapest first, from the rendered-report cache, from a
 //! cached factorization plus one back-substitution, or from a new factorization
@@ -17,8 +17,8 @@ use super::AppState;
 use crate::core::grid::{Grid, Route};
 use crate::core::solution::Solution;
 use crate::core::tire::Loads;
-use crate::figures::{inflation_figures, FIGURES};
-use crate::report::{AxleReport, Detail, SolveReport};
+use crate::figures::{inflation_figures, FIGURES, LOADED_FIGURES};
+use crate::report::{Detail, SolveReport};
 use crate::spec::{GridSpec, RouteSpec};
 use axum::body::Body as ResponseBody;
 use axum::extract::State;
@@ -27,6 +27,7 @@ use axum::response::Response;
 use axum::Json;
 use bytes::Bytes;
 use serde::{Deserialize, Serialize};
+use std::future::Future;
 use std::sync::Arc;
 use std::time::Instant;
 use utoipa::{IntoParams, ToSchema};
@@ -68,13 +69,13 @@ pub struct InflationQuery {
 
 /// Where an input came from, for the error's field path and type.
 #[derive(Clone, Copy)]
-enum Source {
+pub(super) enum Source {
     Body,
     Query,
 }
 
 impl Source {
-    fn invalid(self, field: &str, detail: String) -> ApiError {
+    pub(super) fn invalid(self, field: &str, detail: impl Into<String>) -> ApiError {
         match self {
             Source::Body => ApiError::invalid_body(field, detail),
             Source::Query => ApiError::invalid_query(field, detail),
@@ -82,19 +83,20 @@ impl Source {
     }
 }
 
-fn check_pressure(p: f64, source: Source) -> Result<f64, ApiError> {
-    if p.is_finite() && p > 0.0 {
-        Ok(p)
+/// `value` of input `field` when it is a positive number.
+pub(super) fn positive(value: f64, field: &str, source: Source) -> Result<f64, ApiError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
     } else {
         Err(source.invalid(
-            "pressure",
-            format!("pressure must be a positive number, got {p}"),
+            field,
+            format!("{field} must be a positive number, got {value}"),
         ))
     }
 }
 
 /// The grid of a request, checked, and within the request path's budget.
-fn resolve_grid(
+pub(super) fn resolve_grid(
     tire: &TireEntry,
     n_phi: Option<usize>,
     n_xi: Option<usize>,
@@ -141,42 +143,69 @@ fn json_response(body: Bytes, lookup: Lookup, report_hit: bool) -> Response {
     r
 }
 
+/// The answer under `key` in the rendered-report cache; or else `solve` and `report`
+/// run on a compute slot with the value `prepare` yields (a factorization, a
+/// prepared contact), timed as the solver stages `stage` and "report", and the JSON
+/// kept under `key`.
+pub(super) async fn answer<V, S, R>(
+    state: &AppState,
+    key: ReportKey,
+    prepare: impl Future<Output = Result<(Arc<V>, Lookup), ApiError>>,
+    stage: &'static str,
+    solve: impl FnOnce(&V) -> Result<S, ApiError> + Send + 'static,
+    report: impl FnOnce(&V, S) -> R + Send + 'static,
+) -> Result<Response, ApiError>
+where
+    V: Send + Sync + 'static,
+    R: Serialize,
+{
+    if let Some(body) = state.reports.get(&key) {
+        return Ok(json_response(body, Lookup::Hit, true));
+    }
+    let _admission = state.compute.admit()?;
+    let (prepared, lookup) = prepare.await?;
+    let metrics = Arc::clone(&state.metrics);
+    let body = state
+        .compute
+        .run(move || -> Result<Bytes, ApiError> {
+            let start = Instant::now();
+            let solution = solve(&prepared)?;
+            let solved = start.elapsed().as_secs_f64();
+            let body =
+                serde_json::to_vec(&report(&prepared, solution)).map_err(ApiError::internal)?;
+            let reported = start.elapsed().as_secs_f64() - solved;
+            metrics.solve_stage(stage, "request", solved);
+            metrics.solve_stage("report", "request", reported);
+            tracing::debug!(
+                solve_ms = solved * 1e3,
+                report_ms = reported * 1e3,
+                bytes = body.len(),
+                "solved"
+            );
+            Ok(Bytes::from(body))
+        })
+        .await??;
+    state.reports.insert(key, body.clone());
+    Ok(json_response(body, lookup, false))
+}
+
 async fn inflate(state: AppState, tire: Arc<TireEntry>, s: Solve) -> Result<Response, ApiError> {
     let key = SystemKey {
         tire: Arc::clone(&tire.id),
         grid: s.grid,
         route: s.route,
     };
-    let report_key = ReportKey::new(key.clone(), s.pressure, s.detail);
-    if let Some(body) = state.reports.get(&report_key) {
-        return Ok(json_response(body, Lookup::Hit, true));
-    }
-    let _admission = state.compute.admit()?;
-    let (system, lookup) = state.system(&tire, key).await?;
-    let metrics = Arc::clone(&state.metrics);
-    let units = tire.tire.units;
-    let body = state
-        .compute
-        .run(move || -> Result<Bytes, ApiError> {
-            let start = Instant::now();
-            let solution = Solution::solve(&system, &Loads::pressure(s.pressure))?;
-            let solved = start.elapsed().as_secs_f64();
-            let report = SolveReport::new(&system, units, s.pressure, &solution, s.detail);
-            let body = serde_json::to_vec(&report).map_err(ApiError::internal)?;
-            let reported = start.elapsed().as_secs_f64() - solved;
-            metrics.solve_stage("solve", "request", solved);
-            metrics.solve_stage("report", "request", reported);
-            tracing::debug!(
-                solve_ms = solved * 1e3,
-                report_ms = reported * 1e3,
-                bytes = body.len(),
-                "inflation solved"
-            );
-            Ok(Bytes::from(body))
-        })
-        .await??;
-    state.reports.insert(report_key, body.clone());
-    Ok(json_response(body, lookup, false))
+    let report_key = ReportKey::inflation(key.clone(), s.pressure, s.detail);
+    let (units, pressure, detail) = (tire.tire.units, s.pressure, s.detail);
+    answer(
+        &state,
+        report_key,
+        state.system(&tire, key),
+        "solve",
+        move |system| Ok(Solution::solve(system, &Loads::pressure(pressure))?),
+        move |system, solution| SolveReport::new(system, units, pressure, &solution, detail),
+    )
+    .await
 }
 
 /// Inflate a tire (query parameters; the form for curl and load tests).
@@ -196,7 +225,7 @@ pub async fn inflate_query(
     let tire = state.tires.require(&id)?;
     let route: Route = q.route.unwrap_or_default().into();
     let s = Solve {
-        pressure: check_pressure(q.pressure, Source::Query)?,
+        pressure: positive(q.pressure, "pressure", Source::Query)?,
         grid: resolve_grid(
             &tire,
             q.n_phi,
@@ -229,7 +258,7 @@ pub async fn inflate_body(
     let tire = state.tires.require(&id)?;
     let route: Route = req.route.into();
     let s = Solve {
-        pressure: check_pressure(req.pressure, Source::Body)?,
+        pressure: positive(req.pressure, "pressure", Source::Body)?,
         grid: resolve_grid(
             &tire,
             req.grid.map(|g| g.n_phi),
@@ -244,64 +273,12 @@ pub async fn inflate_body(
     inflate(state, tire, s).await
 }
 
-/// Axle forces of a tire inflated and pressed on a flat road.
-#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AxleForceRequest {
-    /// Inflation pressure in the tire's units, positive.
-    pub pressure: f64,
-    /// Vertical load on the axle in the tire's force units, not negative.
-    pub vertical_load: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub grid: Option<GridSpec>,
-    #[serde(default)]
-    pub route: RouteSpec,
-}
-
-/// Axle forces for a pressure and a vertical load (not served yet: 501).
-#[utoipa::path(post, path = "/v1/tires/{id}/axle-force", operation_id = "post_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
-    responses(
-        (status = 200, description = "Axle forces (the schema of the loaded-tire answer; served once the service wires that physics)", body = AxleReport),
-        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Bad field", body = Problem, content_type = "application/problem+json"),
-        (status = 501, description = "Not served yet: the service does not run the loaded-tire solve on this route", body = Problem, content_type = "application/problem+json"),
-    ))]
-pub async fn axle_force(
-    State(state): State<AppState>,
-    PathParams(id): PathParams<String>,
-    Body(req): Body<AxleForceRequest>,
-) -> Result<Json<AxleReport>, ApiError> {
-    let tire = state.tires.require(&id)?;
-    check_pressure(req.pressure, Source::Body)?;
-    if !(req.vertical_load.is_finite() && req.vertical_load >= 0.0) {
-        return Err(ApiError::invalid_body(
-            "vertical_load",
-            format!(
-                "vertical_load must be a non-negative number, got {}",
-                req.vertical_load
-            ),
-        ));
-    }
-    resolve_grid(
-        &tire,
-        req.grid.map(|g| g.n_phi),
-        req.grid.map(|g| g.n_xi),
-        req.route.into(),
-        Source::Body,
-        state.settings.cache_bytes,
-    )?;
-    Err(ApiError::not_implemented(
-        "axle forces are not served over HTTP yet: the service does not run the loaded-tire solve (road contact about the inflated state) \
-         on this route; `carcass load` computes it from the command line. The request was valid, and the route and its answer's schema \
-         (AxleReport) will stay as they are",
-    ))
-}
-
-/// A figure of a tire's inflation.
+/// A figure of a tire, inflated or loaded.
 #[derive(Debug, Serialize, Deserialize, ToSchema)]
 pub struct FigureLink {
     pub name: String,
-    /// The SVG; add `?pressure=` (and optionally n_phi, n_xi, route).
+    /// The SVG; add `?pressure=` (and optionally n_phi, n_xi, route), and for the
+    /// loaded figures (under `axle-force`) also `vertical_load=` or `deflection=`.
     pub href: String,
 }
 
@@ -323,7 +300,7 @@ pub struct PlotQuery {
     pub route: Option<RouteSpec>,
 }
 
-/// The figures a tire's inflation can be drawn as.
+/// The figures a tire can be drawn as: its inflation's, then the loaded tire's.
 #[utoipa::path(get, path = "/v1/tires/{id}/plots", operation_id = "list_plots", tag = "plots", params(("id" = String, Path, description = "Tire id")),
     responses(
         (status = 200, body = FigureList),
@@ -334,14 +311,62 @@ pub async fn plots(
     PathParams(id): PathParams<String>,
 ) -> Result<Json<FigureList>, ApiError> {
     let tire = state.tires.require(&id)?;
+    let link = |dir: &str, name: &str| FigureLink {
+        name: name.to_string(),
+        href: format!("/v1/tires/{}/{dir}/{name}.svg", tire.id),
+    };
     let figures = FIGURES
         .iter()
-        .map(|name| FigureLink {
-            name: name.to_string(),
-            href: format!("/v1/tires/{}/plots/{name}.svg", tire.id),
-        })
+        .map(|name| link("plots", name))
+        .chain(
+            LOADED_FIGURES
+                .iter()
+                .map(|name| link("axle-force/plots", name)),
+        )
         .collect();
     Ok(Json(FigureList { figures }))
+}
+
+/// The figure `file` names (`<name>.svg`), one of `names`, or 404.
+pub(super) fn figure_name(file: &str, names: &[&'static str]) -> Result<&'static str, ApiError> {
+    file.strip_suffix(".svg")
+        .and_then(|n| names.iter().copied().find(|f| *f == n))
+        .ok_or_else(|| {
+            let list: Vec<String> = names.iter().map(|f| format!("{f}.svg")).collect();
+            ApiError::not_found(format!(
+                "no figure {file}; the figures are {}",
+                list.join(", ")
+            ))
+        })
+}
+
+/// Figure `name` as SVG, of the figures `draw` makes on a compute slot from the value
+/// `prepare` yields; `x-carcass-cache` says whether that value was cached.
+pub(super) async fn figure<V: Send + Sync + 'static>(
+    state: &AppState,
+    name: &'static str,
+    prepare: impl Future<Output = Result<(Arc<V>, Lookup), ApiError>>,
+    draw: impl FnOnce(&V) -> Result<Vec<(&'static str, String)>, ApiError> + Send + 'static,
+) -> Result<Response, ApiError> {
+    let _admission = state.compute.admit()?;
+    let (prepared, lookup) = prepare.await?;
+    let svg = state
+        .compute
+        .run(move || -> Result<String, ApiError> {
+            let figure = draw(&prepared)?.into_iter().find(|(n, _)| *n == name);
+            figure.map(|(_, svg)| svg).ok_or_else(|| {
+                ApiError::internal(format!("figure {name} is listed but was not drawn"))
+            })
+        })
+        .await??;
+    let mut r = Response::new(ResponseBody::from(svg));
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("image/svg+xml"),
+    );
+    r.headers_mut()
+        .insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
+    Ok(r)
 }
 
 /// One figure of a tire's inflation, as SVG (cross-section, displacements, strains, forces, moments).
@@ -359,17 +384,9 @@ pub async fn plot(
     Query(q): Query<PlotQuery>,
 ) -> Result<Response, ApiError> {
     let tire = state.tires.require(&id)?;
-    let name = file
-        .strip_suffix(".svg")
-        .and_then(|n| FIGURES.iter().copied().find(|f| *f == n))
-        .ok_or_else(|| {
-            ApiError::not_found(format!(
-                "no figure {file}; the figures are {}",
-                FIGURES.map(|f| format!("{f}.svg")).join(", ")
-            ))
-        })?;
+    let name = figure_name(&file, &FIGURES)?;
     let route: Route = q.route.unwrap_or_default().into();
-    let pressure = check_pressure(q.pressure, Source::Query)?;
+    let pressure = positive(q.pressure, "pressure", Source::Query)?;
     let grid = resolve_grid(
         &tire,
         q.n_phi,
@@ -378,36 +395,15 @@ pub async fn plot(
         Source::Query,
         state.settings.cache_bytes,
     )?;
-    let _admission = state.compute.admit()?;
-    let (system, lookup) = state
-        .system(
-            &tire,
-            SystemKey {
-                tire: Arc::clone(&tire.id),
-                grid,
-                route,
-            },
-        )
-        .await?;
+    let key = SystemKey {
+        tire: Arc::clone(&tire.id),
+        grid,
+        route,
+    };
     let units = tire.tire.units;
-    let svg = state
-        .compute
-        .run(move || -> Result<String, ApiError> {
-            let solution = Solution::solve(&system, &Loads::pressure(pressure))?;
-            let figure = inflation_figures(&system, &solution, units)
-                .into_iter()
-                .find(|(n, _)| *n == name);
-            figure.map(|(_, svg)| svg).ok_or_else(|| {
-                ApiError::internal(format!("figure {name} is listed but was not drawn"))
-            })
-        })
-        .await??;
-    let mut r = Response::new(ResponseBody::from(svg));
-    r.headers_mut().insert(
-        header::CONTENT_TYPE,
-        HeaderValue::from_static("image/svg+xml"),
-    );
-    r.headers_mut()
-        .insert(CACHE_HEADER, HeaderValue::from_static(lookup.as_str()));
-    Ok(r)
+    figure(&state, name, state.system(&tire, key), move |system| {
+        let solution = Solution::solve(system, &Loads::pressure(pressure))?;
+        Ok(inflation_figures(system, &solution, units))
+    })
+    .await
 }

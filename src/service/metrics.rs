@@ -24,16 +24,70 @@ pub const HTTP_DURATION: &str = "carcass_http_request_duration_seconds";
 pub const HTTP_REQUESTS: &str = "carcass_http_requests_total";
 pub const SOLVE_DURATION: &str = "carcass_solve_duration_seconds";
 
+/// The figures of one build cache (see `cache`), named `{prefix}_hits_total` and so on.
+#[derive(Clone)]
+pub struct CacheMetrics {
+    pub hits: Counter,
+    /// Each miss starts one build.
+    pub misses: Counter,
+    /// Requests that waited for a build another request started.
+    pub joins: Counter,
+    pub evictions: Counter,
+    pub bytes: Gauge,
+    pub entries: Gauge,
+}
+
+impl CacheMetrics {
+    /// Describes and registers the figures of a cache of `what`s (singular, lower case).
+    fn register(recorder: &PrometheusRecorder, prefix: &str, what: &str) -> Self {
+        let describe = |suffix: &str, unit: Option<Unit>, help: String| -> Key {
+            let name = format!("{prefix}_{suffix}");
+            let help = SharedString::from(help);
+            if suffix.ends_with("_total") {
+                recorder.describe_counter(KeyName::from(name.clone()), unit, help);
+            } else {
+                recorder.describe_gauge(KeyName::from(name.clone()), unit, help);
+            }
+            Key::from_name(name)
+        };
+        let counter = |suffix: &str, help: String| {
+            recorder.register_counter(&describe(suffix, None, help), &META)
+        };
+        let gauge = |suffix: &str, unit: Option<Unit>, help: String| {
+            recorder.register_gauge(&describe(suffix, unit, help), &META)
+        };
+        Self {
+            hits: counter("hits_total", format!("Hits of the {what} cache")),
+            misses: counter(
+                "misses_total",
+                format!("Misses of the {what} cache (each starts one build)"),
+            ),
+            joins: counter(
+                "joins_total",
+                format!("Requests that waited for a {what} build another request started"),
+            ),
+            evictions: counter(
+                "evictions_total",
+                format!("Entries of the {what} cache evicted, least recently used first"),
+            ),
+            bytes: gauge(
+                "bytes",
+                Some(Unit::Bytes),
+                format!("Bytes held by the {what} cache"),
+            ),
+            entries: gauge("entries", None, format!("Entries of the {what} cache")),
+        }
+    }
+}
+
 /// The figures the service keeps.
 pub struct Metrics {
     recorder: PrometheusRecorder,
     handle: PrometheusHandle,
-    pub cache_hits: Counter,
-    pub cache_misses: Counter,
-    pub cache_joins: Counter,
-    pub cache_evictions: Counter,
-    pub cache_bytes: Gauge,
-    pub cache_entries: Gauge,
+    /// The factorization cache.
+    pub systems: CacheMetrics,
+    /// The prepared-contact cache.
+    pub contacts: CacheMetrics,
     pub report_hits: Counter,
     pub report_misses: Counter,
     pub report_bytes: Gauge,
@@ -76,39 +130,8 @@ impl Metrics {
             'h',
             SOLVE_DURATION,
             Some(Unit::Seconds),
-            "Solver stage durations (build, solve, report) by origin (request, job)",
+            "Solver stage durations (build, solve, report; contact_build, contact_solve for the loaded tire) by origin (request, job)",
         );
-        describe(
-            'c',
-            "carcass_cache_hits_total",
-            None,
-            "Factorization cache hits",
-        );
-        describe(
-            'c',
-            "carcass_cache_misses_total",
-            None,
-            "Factorization cache misses (each starts one build)",
-        );
-        describe(
-            'c',
-            "carcass_cache_joins_total",
-            None,
-            "Requests that waited for a build another request started",
-        );
-        describe(
-            'c',
-            "carcass_cache_evictions_total",
-            None,
-            "Factorizations evicted, least recently used first",
-        );
-        describe(
-            'g',
-            "carcass_cache_bytes",
-            Some(Unit::Bytes),
-            "Bytes held by cached factorizations",
-        );
-        describe('g', "carcass_cache_entries", None, "Cached factorizations");
         describe(
             'c',
             "carcass_report_cache_hits_total",
@@ -164,12 +187,12 @@ impl Metrics {
         let gauge =
             |name: &'static str| recorder.register_gauge(&Key::from_static_name(name), &META);
         Self {
-            cache_hits: counter("carcass_cache_hits_total"),
-            cache_misses: counter("carcass_cache_misses_total"),
-            cache_joins: counter("carcass_cache_joins_total"),
-            cache_evictions: counter("carcass_cache_evictions_total"),
-            cache_bytes: gauge("carcass_cache_bytes"),
-            cache_entries: gauge("carcass_cache_entries"),
+            systems: CacheMetrics::register(&recorder, "carcass_cache", "factorization"),
+            contacts: CacheMetrics::register(
+                &recorder,
+                "carcass_contact_cache",
+                "prepared contact",
+            ),
             report_hits: counter("carcass_report_cache_hits_total"),
             report_misses: counter("carcass_report_cache_misses_total"),
             report_bytes: gauge("carcass_report_cache_bytes"),
@@ -202,7 +225,8 @@ impl Metrics {
             .increment(1);
     }
 
-    /// One solver stage: `stage` is build, solve or report; `origin` request or job.
+    /// One solver stage: `stage` is build, solve or report, or contact_build or
+    /// contact_solve for the loaded tire; `origin` request or job.
     pub fn solve_stage(&self, stage: &'static str, origin: &'static str, seconds: f64) {
         self.histogram(SOLVE_DURATION, &[("stage", stage), ("origin", origin)])
             .record(seconds);

@@ -7,10 +7,12 @@
 //! - [`config`]: the `serve` flags ([`ServeArgs`], each also a `CARCASS_*` variable)
 //!   and the [`Settings`] they become.
 //! - [`app`]: routes, middleware, start-up, graceful shutdown ([`Application`], [`run`]).
-//! - [`state`]: what handlers share, and how the request path gets a factorization.
-//! - [`tires`], [`inflation`], [`jobs`], [`health`]: the handlers, by resource.
-//! - [`cache`]: factorizations by (tire, grid, route), single flight, LRU by bytes;
-//!   rendered reports.
+//! - [`state`]: what handlers share, and how the request path gets a factorization
+//!   or a prepared road contact.
+//! - [`tires`], [`inflation`], [`axle`], [`jobs`], [`health`]: the handlers, by
+//!   resource ([`inflation`] also holds what every synchronous solve shares).
+//! - [`cache`]: factorizations by (tire, grid, route) and prepared road contacts by
+//!   (tire, pressure, contact setup), single flight, LRU by bytes; rendered reports.
 //! - [`compute`]: the request path's bounded solver slots and load shedding.
 //! - [`jobs::runner`]: the job workers.
 //! - [`store`]: the persistence traits and their SQLite implementation.
@@ -19,6 +21,7 @@
 //! - [`clock`]: wall-clock timestamps as stored and shown.
 
 pub mod app;
+pub mod axle;
 pub mod cache;
 pub mod clock;
 pub mod compute;

@@ -3,9 +3,10 @@
 //! test in `tests/api.rs` fails when the two differ, and rewrites the file when run with
 //! `CARCASS_REGENERATE=1`.
 
+use super::axle::{AxleDetail, AxleForceRequest};
 use super::error::Problem;
 use super::health::{Health, Readiness};
-use super::inflation::{AxleForceRequest, FigureLink, FigureList, InflationRequest};
+use super::inflation::{FigureLink, FigureList, InflationRequest};
 use super::jobs::{Job, JobLinks, JobList, JobRequest, JobTimings};
 use super::store::{JobProgress, JobState, StageTimings};
 use super::tires::{TireDetail, TireLinks, TireList, TireSummary};
@@ -24,21 +25,21 @@ Errors are RFC 9457 problem details (`application/problem+json`). Their `type` i
 path or query parameter where one is to blame), `not-found` (404), `method-not-allowed` (405),
 `conflict` (409), `body-too-large` (413), `unsupported-media-type` (415), `queue-full` (429, with
 Retry-After), `internal` (500), `interrupted` (a job's error after repeated crashes),
-`not-implemented` (501), `overloaded`, `shutting-down`, `not-ready` (503, with Retry-After),
-`timeout` (504).
+`overloaded`, `shutting-down`, `not-ready` (503, with Retry-After), `timeout` (504).
 
 Every response carries `x-request-id` (the request's own, when it sent one), under which the
 service logs."
     ),
     paths(
         super::tires::create, super::tires::list, super::tires::get, super::tires::delete,
-        super::inflation::inflate_query, super::inflation::inflate_body, super::inflation::axle_force,
-        super::inflation::plots, super::inflation::plot,
+        super::inflation::inflate_query, super::inflation::inflate_body,
+        super::axle::axle_force_query, super::axle::axle_force_body,
+        super::inflation::plots, super::inflation::plot, super::axle::plot,
         super::jobs::submit, super::jobs::list, super::jobs::get, super::jobs::cancel, super::jobs::result,
         super::health::healthz, super::health::readyz, super::health::metrics, super::health::openapi,
     ),
     components(schemas(
-        Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleReport,
+        Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleDetail, AxleReport,
         FigureLink, FigureList, JobRequest, Job, JobList, JobLinks, JobTimings, JobState, JobProgress, StageTimings, Health, Readiness,
     )),
     tags(

@@ -1,7 +1,10 @@
 //! The state every handler shares, and the one way the request path obtains a
-//! factorized system.
+//! factorized system or a prepared road contact.
 
-use super::cache::{Lookup, ReportCache, SystemCache, SystemKey};
+use super::cache::{
+    BuildCache, BuildKey, ContactCache, ContactKey, Lookup, ReportCache, SystemCache, SystemKey,
+    Weighed,
+};
 use super::compute::Compute;
 use super::config::Settings;
 use super::error::ApiError;
@@ -9,8 +12,10 @@ use super::jobs::runner::Runner;
 use super::metrics::Metrics;
 use super::store::{JobStore, TireStore};
 use super::tires::{TireEntry, Tires};
+use crate::core::contact::{ContactSetup, RoadContact};
 use crate::core::progress::Silent;
 use crate::core::solve::System;
+use crate::core::CoreError;
 use std::ops::Deref;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -21,6 +26,7 @@ pub struct Shared {
     pub metrics: Arc<Metrics>,
     pub compute: Compute,
     pub systems: Arc<SystemCache>,
+    pub contacts: Arc<ContactCache>,
     pub reports: ReportCache,
     pub tires: Tires,
     pub jobs: Arc<dyn JobStore>,
@@ -47,7 +53,16 @@ impl AppState {
         jobs: Arc<dyn JobStore>,
     ) -> anyhow::Result<Self> {
         let metrics = Arc::new(Metrics::new());
-        let systems = Arc::new(SystemCache::new(settings.cache_bytes, Arc::clone(&metrics)));
+        let systems = Arc::new(SystemCache::new(
+            settings.cache_bytes,
+            metrics.systems.clone(),
+            "factorization",
+        ));
+        let contacts = Arc::new(ContactCache::new(
+            settings.contact_cache_bytes,
+            metrics.contacts.clone(),
+            "prepared contact",
+        ));
         let tires = Tires::load(tire_store).await?;
         let runner = Arc::new(Runner::new(
             Arc::clone(&jobs),
@@ -64,6 +79,7 @@ impl AppState {
             settings,
             metrics,
             systems,
+            contacts,
             tires,
             jobs,
             runner,
@@ -78,20 +94,56 @@ impl AppState {
         tire: &Arc<TireEntry>,
         key: SystemKey,
     ) -> Result<(Arc<System>, Lookup), ApiError> {
-        let (state, tire, k) = (self.clone(), Arc::clone(tire), key.clone());
-        self.systems
+        let (tire, k) = (Arc::clone(tire), key.clone());
+        self.built(&self.systems, key, "build", move || {
+            System::build(&tire.tire, k.grid, k.route, &mut Silent)
+        })
+        .await
+    }
+
+    /// `tire` inflated to `pressure` and prepared for road contact with `setup`:
+    /// cached, joined, or built now on a compute slot.
+    pub async fn contact(
+        &self,
+        tire: &Arc<TireEntry>,
+        pressure: f64,
+        setup: ContactSetup,
+    ) -> Result<(Arc<RoadContact>, Lookup), ApiError> {
+        let key = ContactKey::new(Arc::clone(&tire.id), pressure, &setup);
+        let tire = Arc::clone(tire);
+        self.built(&self.contacts, key, "contact_build", move || {
+            RoadContact::build(&tire.tire, pressure, &setup, &mut Silent)
+        })
+        .await
+    }
+
+    /// The value of `key` in `cache`, or `build` run on a compute slot and timed as
+    /// solver stage `stage`.
+    async fn built<K: BuildKey, V: Weighed>(
+        &self,
+        cache: &Arc<BuildCache<K, V>>,
+        key: K,
+        stage: &'static str,
+        build: impl FnOnce() -> Result<V, CoreError> + Send + 'static,
+    ) -> Result<(Arc<V>, Lookup), ApiError> {
+        let state = self.clone();
+        cache
             .get_or_build(key, move || async move {
                 let metrics = Arc::clone(&state.metrics);
                 state
                     .compute
                     .run(move || {
                         let start = Instant::now();
-                        let built = System::build(&tire.tire, k.grid, k.route, &mut Silent);
+                        let built = build();
                         let seconds = start.elapsed().as_secs_f64();
-                        metrics.solve_stage("build", "request", seconds);
+                        metrics.solve_stage(stage, "request", seconds);
                         match &built {
-                            Ok(s) => tracing::info!(build_ms = seconds * 1e3, bytes = s.bytes(), "factorized"),
-                            Err(e) => tracing::info!(build_ms = seconds * 1e3, error = %e, "factorization failed"),
+                            Ok(v) => {
+                                tracing::info!(build_ms = seconds * 1e3, bytes = v.bytes(), "built")
+                            }
+                            Err(e) => {
+                                tracing::info!(build_ms = seconds * 1e3, error = %e, "build failed")
+                            }
                         }
                         built
                     })

@@ -11,6 +11,7 @@ use super::error::{ApiError, Problem};
 use super::extract::{Body, PathParams, Query};
 use super::store::{TireRecord, TireStore};
 use super::AppState;
+use crate::cli::default_window;
 use crate::core::grid::Grid;
 use crate::core::tire::Tire;
 use crate::spec::{GridSpec, TireSpec, UnitsSpec};
@@ -30,6 +31,9 @@ pub struct TireEntry {
     pub tire: Tire,
     /// The spec's default grid.
     pub grid: Grid,
+    /// The contact window of an axle-force request that names none (35% of the
+    /// section height; see `cli::default_window`).
+    pub window: f64,
     pub created_ms: i64,
     /// Position in creation order (timestamps tie within a millisecond).
     order: u64,
@@ -46,6 +50,7 @@ fn entry(spec: TireSpec, created_ms: i64, order: u64) -> Result<TireEntry, ApiEr
     let grid = spec.grid()?;
     Ok(TireEntry {
         id: spec.id().into(),
+        window: default_window(&tire),
         spec,
         tire,
         grid,
@@ -118,6 +123,8 @@ pub struct TireLinks {
     pub this: String,
     /// GET with `?pressure=`, or POST an `InflationRequest`.
     pub inflation: String,
+    /// GET with `?pressure=` and `vertical_load=` or `deflection=`, or POST an `AxleForceRequest`.
+    pub axle_force: String,
     pub plots: String,
 }
 
@@ -187,6 +194,7 @@ fn summary(e: &TireEntry) -> TireSummary {
         created_at: rfc3339(e.created_ms),
         links: TireLinks {
             inflation: format!("{base}/inflation"),
+            axle_force: format!("{base}/axle-force"),
             plots: format!("{base}/plots"),
             this: base,
         },
@@ -293,7 +301,7 @@ pub async fn get(
     }))
 }
 
-/// Delete a tire and drop its cached factorizations and reports. Jobs keep their own copy of the spec.
+/// Delete a tire and drop its cached factorizations, prepared contacts and reports. Jobs keep their own copy of the spec.
 #[utoipa::path(delete, path = "/v1/tires/{id}", operation_id = "delete_tire", tag = "tires", params(("id" = String, Path, description = "Tire id")),
     responses(
         (status = 204, description = "Deleted"),
@@ -320,6 +328,7 @@ pub async fn delete(
         return Err(ApiError::not_found(format!("no tire with id {id}")));
     }
     state.systems.remove_tire(&id);
+    state.contacts.remove_tire(&id);
     state.reports.remove_tire(&id);
     tracing::info!(tire = %id, "tire deleted");
     Ok(StatusCode::NO_CONTENT)

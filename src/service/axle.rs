@@ -1,0 +1,368 @@
+//! The loaded tire on the request path: axle forces of a stored tire inflated and
+//! pressed on a flat road, and their figures.
+//!
+//! An answer comes, cheapest first, from the rendered-report cache, from a cached
+//! prepared contact (the tire inflated, its prestressed stiffness factorized and the
+//! contact compliance built, for one pressure and [`ContactSetup`]) plus one contact
+//! solve of milliseconds, or from a new prepared contact (100-250 ms at 61 x 180),
+//! shared with any concurrent request for the same one. The headers say which, as
+//! for inflation: `x-carcass-cache` for the prepared contact, `x-carcass-report-cache`
+//! for the rendered answer. So a request at a cached pressure with any other load
+//! builds nothing.
+//!
+//! A request gives the pressure and exactly one of `vertical_load` and `deflection`.
+//! The setup defaults to the tire's grid, the Fourier route, the mid-surface as the
+//! contact surface, and a window of 35% of the section height; every setup is a
+//! prepared contact of its own, so clients that keep to the defaults share one. A
+//! load whose patch outgrows the window is refused (422 naming the load), not
+//! answered wrongly: a larger `max_deflection` prepares a larger window.
+
+use super::cache::{ContactKey, ReportKey};
+use super::error::{ApiError, Problem};
+use super::extract::{Body, PathParams, Query};
+use super::inflation::{answer, figure, figure_name, positive, resolve_grid, Source};
+use super::tires::TireEntry;
+use super::AppState;
+use crate::core::contact::{Contact, ContactSetup, Drive, RoadContact};
+use crate::core::grid::{Grid, Route};
+use crate::core::CoreError;
+use crate::figures::{loaded_figures, LOADED_FIGURES};
+use crate::report::{AxleReport, Detail};
+use crate::spec::{GridSpec, RouteSpec};
+use axum::extract::State;
+use axum::response::Response;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use utoipa::{IntoParams, ToSchema};
+
+/// The largest contact window a request may ask for, in default windows: 2.5 x 35%
+/// = 87.5% of the section height. Deeper, the rim would be on the road; and a window
+/// that wide makes most of the tire a contact candidate, whose compliance grows as
+/// their number squared.
+const MAX_WINDOW: f64 = 2.5;
+
+/// How much of a loaded answer to return.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum AxleDetail {
+    /// Forces, patch, checks and validity.
+    #[default]
+    Summary,
+    /// Also the loaded fields along the meridian through the patch.
+    Profile,
+}
+
+impl From<AxleDetail> for Detail {
+    fn from(d: AxleDetail) -> Self {
+        match d {
+            AxleDetail::Summary => Detail::Summary,
+            AxleDetail::Profile => Detail::Profile,
+        }
+    }
+}
+
+/// Axle forces of a tire inflated and pressed on a flat road.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AxleForceRequest {
+    /// Inflation pressure in the tire's units, positive.
+    pub pressure: f64,
+    /// Vertical load on the axle in the tire's force units, positive. Give this or
+    /// `deflection`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertical_load: Option<f64>,
+    /// Deflection from the inflated free shape in the tire's length units, positive.
+    /// Give this or `vertical_load`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deflection: Option<f64>,
+    /// Grid of the solve; the tire's own when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridSpec>,
+    #[serde(default)]
+    pub route: RouteSpec,
+    /// Distance from the mid-surface out to the contact surface along the normal
+    /// (the tread), not negative; 0 when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tread_offset: Option<f64>,
+    /// Largest deflection the contact window covers, positive, at most 87.5% of the
+    /// section height; 35% of the section height when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_deflection: Option<f64>,
+    #[serde(default)]
+    pub detail: AxleDetail,
+}
+
+/// The same as [`AxleForceRequest`], as query parameters; also the query of a loaded
+/// figure, so that one query string names one loaded state for both.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct AxleForceQuery {
+    /// Inflation pressure in the tire's units, positive.
+    pub pressure: f64,
+    /// Vertical load in the tire's force units, positive; or give `deflection`.
+    pub vertical_load: Option<f64>,
+    /// Deflection from the inflated free shape, positive; or give `vertical_load`.
+    pub deflection: Option<f64>,
+    /// Meridian nodes; the tire's own grid when absent.
+    pub n_phi: Option<usize>,
+    /// Circumferential nodes; the tire's own grid when absent.
+    pub n_xi: Option<usize>,
+    #[param(inline)]
+    pub route: Option<RouteSpec>,
+    /// Mid-surface to contact surface along the normal, not negative (default 0).
+    pub tread_offset: Option<f64>,
+    /// Largest deflection the contact window covers (default 35% of the section height).
+    pub max_deflection: Option<f64>,
+    /// Detail of the answer (a figure is the same at every detail).
+    #[param(inline)]
+    pub detail: Option<AxleDetail>,
+}
+
+/// The drive of a loaded solve: exactly one of a vertical load and a deflection.
+fn drive(
+    vertical_load: Option<f64>,
+    deflection: Option<f64>,
+    source: Source,
+) -> Result<Drive, ApiError> {
+    match (vertical_load, deflection) {
+        (Some(f), None) => Ok(Drive::Load(positive(f, "vertical_load", source)?)),
+        (None, Some(d)) => Ok(Drive::Deflection(positive(d, "deflection", source)?)),
+        (Some(_), Some(_)) => {
+            Err(source.invalid("deflection", "give vertical_load or deflection, not both"))
+        }
+        (None, None) => Err(source.invalid(
+            "vertical_load",
+            "give vertical_load (the axle load) or deflection",
+        )),
+    }
+}
+
+/// The contact setup of a request on `grid` and `route`: the tread offset (0 when
+/// absent) and the window (`window`, the tire's default, when absent), checked.
+pub(super) fn contact_setup(
+    grid: Grid,
+    route: Route,
+    tread_offset: Option<f64>,
+    max_deflection: Option<f64>,
+    window: f64,
+    source: Source,
+) -> Result<ContactSetup, ApiError> {
+    let limit = MAX_WINDOW * window;
+    let tread_offset = tread_offset.unwrap_or(0.0);
+    if !(tread_offset.is_finite() && (0.0..=limit).contains(&tread_offset)) {
+        return Err(source.invalid(
+            "tread_offset",
+            format!("tread_offset must be from 0 to {limit:.4} (87.5% of the section height), got {tread_offset}"),
+        ));
+    }
+    let max_deflection = match max_deflection {
+        None => window,
+        Some(d) => {
+            let d = positive(d, "max_deflection", source)?;
+            if d > limit {
+                return Err(source.invalid(
+                    "max_deflection",
+                    format!("max_deflection may be at most {limit:.4} for this tire (87.5% of its section height), got {d}"),
+                ));
+            }
+            d
+        }
+    };
+    Ok(ContactSetup {
+        grid,
+        route,
+        tread_offset,
+        max_deflection,
+    })
+}
+
+/// A contact solve's refusal of its load or deflection, named after the input
+/// `field` that gave it (the core names them in its own words).
+pub(super) fn solve_error(e: CoreError, field: &str, source: Source) -> ApiError {
+    match e {
+        CoreError::InvalidSpec {
+            field: core_field,
+            message,
+        } if core_field == "load" || core_field == "deflection" => {
+            source.invalid(field, format!("{field}: {message}"))
+        }
+        other => other.into(),
+    }
+}
+
+/// The request field of a drive.
+fn drive_field(drive: Drive) -> &'static str {
+    match drive {
+        Drive::Load(_) => "vertical_load",
+        Drive::Deflection(_) => "deflection",
+    }
+}
+
+/// The inputs every form of a loaded solve shares, as given.
+struct Loading {
+    pressure: f64,
+    vertical_load: Option<f64>,
+    deflection: Option<f64>,
+    n_phi: Option<usize>,
+    n_xi: Option<usize>,
+    route: RouteSpec,
+    tread_offset: Option<f64>,
+    max_deflection: Option<f64>,
+}
+
+/// A loaded solve, checked.
+struct Loaded {
+    pressure: f64,
+    drive: Drive,
+    setup: ContactSetup,
+    source: Source,
+}
+
+impl From<&AxleForceQuery> for Loading {
+    fn from(q: &AxleForceQuery) -> Self {
+        Self {
+            pressure: q.pressure,
+            vertical_load: q.vertical_load,
+            deflection: q.deflection,
+            n_phi: q.n_phi,
+            n_xi: q.n_xi,
+            route: q.route.unwrap_or_default(),
+            tread_offset: q.tread_offset,
+            max_deflection: q.max_deflection,
+        }
+    }
+}
+
+impl Loading {
+    fn check(self, tire: &TireEntry, source: Source, budget: u64) -> Result<Loaded, ApiError> {
+        let pressure = positive(self.pressure, "pressure", source)?;
+        let drive = drive(self.vertical_load, self.deflection, source)?;
+        let route: Route = self.route.into();
+        let grid = resolve_grid(tire, self.n_phi, self.n_xi, route, source, budget)?;
+        let setup = contact_setup(
+            grid,
+            route,
+            self.tread_offset,
+            self.max_deflection,
+            tire.window,
+            source,
+        )?;
+        Ok(Loaded {
+            pressure,
+            drive,
+            setup,
+            source,
+        })
+    }
+}
+
+impl Loaded {
+    /// The contact solve of this drive on a prepared contact.
+    fn solve(&self, rc: &RoadContact) -> Result<Contact, ApiError> {
+        rc.solve(self.drive)
+            .map_err(|e| solve_error(e, drive_field(self.drive), self.source))
+    }
+}
+
+async fn axle(
+    state: AppState,
+    tire: Arc<TireEntry>,
+    l: Loaded,
+    detail: Detail,
+) -> Result<Response, ApiError> {
+    let key = ReportKey::axle(
+        ContactKey::new(Arc::clone(&tire.id), l.pressure, &l.setup),
+        l.drive,
+        detail,
+    );
+    let units = tire.tire.units;
+    let prepare = state.contact(&tire, l.pressure, l.setup);
+    answer(
+        &state,
+        key,
+        prepare,
+        "contact_solve",
+        move |rc| l.solve(rc),
+        move |rc, contact| AxleReport::new(rc, &contact, units, detail),
+    )
+    .await
+}
+
+/// Axle forces for a pressure and a vertical load or deflection (query parameters;
+/// the form for curl and load tests).
+#[utoipa::path(get, path = "/v1/tires/{id}/axle-force", operation_id = "get_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id"), AxleForceQuery),
+    responses(
+        (status = 200, description = "Axle forces, contact patch, checks; `x-carcass-cache` says whether the prepared contact (the pressure's factorization) was cached, `x-carcass-report-cache` whether the answer was", body = AxleReport),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad parameter (both or neither of vertical_load and deflection, a load beyond the contact window), grid over the budget, or supports that leave the tire free", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn axle_force_query(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+    Query(q): Query<AxleForceQuery>,
+) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let l = Loading::from(&q).check(&tire, Source::Query, state.settings.contact_cache_bytes)?;
+    axle(state, tire, l, q.detail.unwrap_or_default().into()).await
+}
+
+/// Axle forces for a pressure and a vertical load or deflection.
+#[utoipa::path(post, path = "/v1/tires/{id}/axle-force", operation_id = "post_axle_force", tag = "solves", params(("id" = String, Path, description = "Tire id")), request_body = AxleForceRequest,
+    responses(
+        (status = 200, description = "Axle forces, contact patch, checks; `x-carcass-cache` says whether the prepared contact (the pressure's factorization) was cached, `x-carcass-report-cache` whether the answer was", body = AxleReport),
+        (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such tire", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad field (both or neither of vertical_load and deflection, a load beyond the contact window), grid over the budget, or supports that leave the tire free", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Took longer than the request timeout", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn axle_force_body(
+    State(state): State<AppState>,
+    PathParams(id): PathParams<String>,
+    Body(req): Body<AxleForceRequest>,
+) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let l = Loading {
+        pressure: req.pressure,
+        vertical_load: req.vertical_load,
+        deflection: req.deflection,
+        n_phi: req.grid.map(|g| g.n_phi),
+        n_xi: req.grid.map(|g| g.n_xi),
+        route: req.route,
+        tread_offset: req.tread_offset,
+        max_deflection: req.max_deflection,
+    }
+    .check(&tire, Source::Body, state.settings.contact_cache_bytes)?;
+    axle(state, tire, l, req.detail.into()).await
+}
+
+/// One figure of the loaded tire, as SVG: `contact-patch` (the contact pressure in
+/// the road plane) or `loaded-cross-section` (the section through the patch). The
+/// query is the axle-force answer's.
+#[utoipa::path(get, path = "/v1/tires/{id}/axle-force/plots/{file}", operation_id = "get_axle_plot", tag = "plots",
+    params(("id" = String, Path, description = "Tire id"), ("file" = String, Path, description = "Figure name with `.svg`: `contact-patch.svg` or `loaded-cross-section.svg`"), AxleForceQuery),
+    responses(
+        (status = 200, description = "An SVG document; `x-carcass-cache` says whether the prepared contact was cached", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such tire or figure", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Solver slots and backlog full; see Retry-After", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn plot(
+    State(state): State<AppState>,
+    PathParams((id, file)): PathParams<(String, String)>,
+    Query(q): Query<AxleForceQuery>,
+) -> Result<Response, ApiError> {
+    let tire = state.tires.require(&id)?;
+    let name = figure_name(&file, &LOADED_FIGURES)?;
+    let l = Loading::from(&q).check(&tire, Source::Query, state.settings.contact_cache_bytes)?;
+    let units = tire.tire.units;
+    let prepare = state.contact(&tire, l.pressure, l.setup);
+    figure(&state, name, prepare, move |rc| {
+        let contact = l.solve(rc)?;
+        Ok(loaded_figures(rc, &contact, units))
+    })
+    .await
+}
