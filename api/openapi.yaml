@@ -120,7 +120,7 @@ paths:
     post:
       tags:
       - jobs
-      summary: Submit a full solve.
+      summary: Submit a full solve or a sweep of the loaded tire.
       operationId: submit_job
       requestBody:
         content:
@@ -244,11 +244,11 @@ paths:
           type: string
       responses:
         '200':
-          description: The solve report
+          description: 'By the job''s kind: the `SolveReport` of a solve, a `LoadDeflectionResult` or a `StiffnessVsPressureResult`'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/SolveReport'
+                $ref: '#/components/schemas/JobResult'
         '404':
           description: No such job
           content:
@@ -1371,6 +1371,7 @@ components:
       description: A job's status.
       required:
       - id
+      - kind
       - state
       - tire_id
       - grid
@@ -1399,6 +1400,8 @@ components:
           $ref: '#/components/schemas/GridSpec'
         id:
           type: string
+        kind:
+          $ref: '#/components/schemas/JobKind'
         links:
           $ref: '#/components/schemas/JobLinks'
         progress:
@@ -1419,6 +1422,17 @@ components:
           type:
           - string
           - 'null'
+    JobKind:
+      type: string
+      description: |-
+        What a job computes: `solve` (the default), a full solve with a `SolveReport` as
+        its result; `load-deflection`, the loaded tire at one pressure over a list of
+        vertical loads (`LoadDeflectionResult`); `stiffness-vs-pressure`, the loaded tire
+        at one vertical load over a list of pressures (`StiffnessVsPressureResult`).
+      enum:
+      - solve
+      - load-deflection
+      - stiffness-vs-pressure
     JobLinks:
       type: object
       required:
@@ -1456,7 +1470,9 @@ components:
           minimum: 0
         stage:
           type: string
-          description: Solver stage, e.g. "factorize harmonics" or "sparse LU".
+          description: |-
+            Solver stage, e.g. "factorize harmonics" or "sparse LU"; for a sweep, its
+            kind, counting points.
         total:
           type: integer
           format: int64
@@ -1464,27 +1480,87 @@ components:
           minimum: 0
     JobRequest:
       type: object
-      description: A full solve to run in the background.
-      required:
-      - spec
+      description: 'Work to run in the background: a full solve or a sweep of the loaded tire.'
       properties:
         detail:
           $ref: '#/components/schemas/Detail'
+          description: '`solve`: the detail of the report (sweeps report at summary detail).'
         grid:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/GridSpec'
             description: Grid of the solve; the spec's own when absent.
+        kind:
+          $ref: '#/components/schemas/JobKind'
+          description: What to compute; a full solve when absent.
         loads:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/LoadsSpec'
-            description: Loads of the solve; the spec's own when absent.
+            description: '`solve`: the loads; the spec''s own when absent.'
+        max_deflection:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: |-
+            Sweeps: the largest deflection the contact window covers (default 35% of the
+            section height, at most 87.5%).
+        pressure:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: '`load-deflection`: the inflation pressure, positive.'
+        pressures:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: '`stiffness-vs-pressure`: the inflation pressures, positive, 1 to 200.'
         route:
           $ref: '#/components/schemas/RouteSpec'
         spec:
-          $ref: '#/components/schemas/TireSpec'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/TireSpec'
+            description: The tire; or give `tire_id`.
+        tire_id:
+          type:
+          - string
+          - 'null'
+          description: A stored tire, whose spec the job copies at submission; or give `spec`.
+        tread_offset:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'Sweeps: mid-surface to contact surface along the normal, not negative (default 0).'
+        vertical_load:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: '`stiffness-vs-pressure`: the vertical load, positive.'
+        vertical_loads:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+          description: |-
+            `load-deflection`: the vertical loads, positive, 1 to 200, answered in this
+            order (each solve starts from the one before, so ascending is quickest).
       additionalProperties: false
+    JobResult:
+      oneOf:
+      - $ref: '#/components/schemas/SolveReport'
+      - $ref: '#/components/schemas/LoadDeflectionResult'
+      - $ref: '#/components/schemas/StiffnessVsPressureResult'
+      description: The result of a succeeded job, by its kind.
     JobState:
       type: string
       description: Where a job is in its life.
@@ -1550,6 +1626,53 @@ components:
           type: number
           format: double
       additionalProperties: false
+    LoadDeflectionCurve:
+      type: object
+      description: 'A load-deflection curve: one entry per load, in the order asked.'
+      required:
+      - load
+      - deflection
+      - stiffness
+      properties:
+        deflection:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Deflection from the inflated free shape.
+        load:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Vertical load carried, in the tire's force units.
+        stiffness:
+          type: array
+          items:
+            type: number
+            format: double
+          description: dFz/d deflection at each point.
+    LoadDeflectionResult:
+      type: object
+      description: The result of a `load-deflection` job.
+      required:
+      - units
+      - pressure
+      - curve
+      - reports
+      properties:
+        curve:
+          $ref: '#/components/schemas/LoadDeflectionCurve'
+        pressure:
+          type: number
+          format: double
+        reports:
+          type: array
+          items:
+            $ref: '#/components/schemas/AxleReport'
+          description: The axle-force answer at each load, at summary detail.
+        units:
+          $ref: '#/components/schemas/UnitLabels'
     LoadedValidity:
       type: object
       description: Where this linearised answer stands against a real tire.
@@ -2051,18 +2174,62 @@ components:
         build_seconds:
           type: number
           format: double
-          description: Assembly and factorization (zero when the factorization came from the cache).
+          description: |-
+            Assembly and factorization (zero when the factorization came from the cache);
+            for a sweep, of every prepared contact.
         cached_factorization:
           type: boolean
-          description: The factorization was taken from the request path's cache.
+          description: |-
+            The factorization was taken from the request path's cache (for a sweep, every
+            prepared contact was).
         report_seconds:
           type: number
           format: double
-          description: Building and serialising the report.
+          description: Building and serialising the report (the reports, for a sweep).
         solve_seconds:
           type: number
           format: double
-          description: Back-substitution and post-processing.
+          description: Back-substitution and post-processing; for a sweep, every contact solve.
+    StiffnessCurve:
+      type: object
+      description: 'Vertical stiffness against pressure: one entry per pressure, in the order asked.'
+      required:
+      - pressure
+      - stiffness
+      - deflection
+      properties:
+        deflection:
+          type: array
+          items:
+            type: number
+            format: double
+          description: Deflection from the inflated free shape at the load.
+        pressure:
+          type: array
+          items:
+            type: number
+            format: double
+        stiffness:
+          type: array
+          items:
+            type: number
+            format: double
+          description: dFz/d deflection at the load.
+    StiffnessVsPressureResult:
+      type: object
+      description: The result of a `stiffness-vs-pressure` job.
+      required:
+      - units
+      - vertical_load
+      - curve
+      properties:
+        curve:
+          $ref: '#/components/schemas/StiffnessCurve'
+        units:
+          $ref: '#/components/schemas/UnitLabels'
+        vertical_load:
+          type: number
+          format: double
     Summary:
       type: object
       required:
@@ -2298,6 +2465,6 @@ tags:
 - name: plots
   description: The solver's figures as SVG
 - name: jobs
-  description: Full solves in the background, persisted
+  description: Full solves and loaded-tire sweeps in the background, persisted
 - name: operations
   description: Probes, metrics, this document

@@ -804,6 +804,215 @@ async fn axle_force_inputs_are_checked_and_the_field_named() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn loaded_tire_sweeps_run_as_jobs() {
+    let dir = TempDir::new("sweeps");
+    let s = Server::start(settings(&dir.0)).await;
+    let id = s.create_brewer().await;
+    // The request path prepares the contact the first sweep will find.
+    let r = s
+        .get(&format!(
+            "/v1/tires/{id}/axle-force?pressure=95&vertical_load=1000&{AXLE_GRID}"
+        ))
+        .await;
+    assert_eq!(r.status(), StatusCode::OK);
+
+    let loads = [500.0, 1000.0, 2000.0, 3000.0];
+    let grid = json!({ "n_phi": 31, "n_xi": 90 });
+    let r = s
+        .post(
+            "/v1/jobs",
+            &json!({ "kind": "load-deflection", "tire_id": id, "pressure": 95, "vertical_loads": loads, "grid": grid }),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::ACCEPTED);
+    let job: Value = r.json().await.unwrap();
+    assert_eq!(
+        (job["kind"].as_str(), job["tire_id"].as_str()),
+        (Some("load-deflection"), Some(id.as_str()))
+    );
+    let job_id = job["id"].as_str().unwrap().to_string();
+    let done = s
+        .wait_job(&job_id, Duration::from_secs(60), |j| {
+            j["state"] != "running" && j["state"] != "queued"
+        })
+        .await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    assert_eq!(
+        done["timings"]["stages"]["cached_factorization"], true,
+        "the sweep used the request path's prepared contact"
+    );
+    let result: Value = s
+        .get(&format!("/v1/jobs/{job_id}/result"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(result["pressure"], 95.0);
+    assert_eq!(result["units"]["force"], "lbf");
+    let curve = |name: &str| -> Vec<f64> {
+        result["curve"][name]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (carried, deflection, stiffness) = (curve("load"), curve("deflection"), curve("stiffness"));
+    assert_eq!(carried.len(), loads.len());
+    for (got, want) in carried.iter().zip(loads) {
+        assert!(relative(*got, want) <= 1e-9, "{got} against {want}");
+    }
+    assert!(
+        deflection.windows(2).all(|w| w[1] > w[0]),
+        "deflection grows with the load: {deflection:?}"
+    );
+    assert!(stiffness.iter().all(|k| *k > 0.0), "{stiffness:?}");
+    let reports = result["reports"].as_array().unwrap();
+    assert_eq!(reports.len(), loads.len());
+    for (report, load) in reports.iter().zip(loads) {
+        assert_axle_answer(report, load);
+        assert!(report.get("profile").is_none(), "summary detail");
+    }
+
+    // Stiffness against pressure, of a spec given whole.
+    let r = s
+        .post(
+            "/v1/jobs",
+            &json!({ "kind": "stiffness-vs-pressure", "spec": brewer(), "pressures": [50, 95, 150], "vertical_load": 2000, "max_deflection": 1.5, "grid": grid }),
+        )
+        .await;
+    assert_eq!(r.status(), StatusCode::ACCEPTED);
+    let job_id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let done = s
+        .wait_job(&job_id, Duration::from_secs(60), |j| {
+            j["state"] != "running" && j["state"] != "queued"
+        })
+        .await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    assert_eq!(done["timings"]["stages"]["cached_factorization"], false);
+    let result: Value = s
+        .get(&format!("/v1/jobs/{job_id}/result"))
+        .await
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(result["vertical_load"], 2000.0);
+    assert_eq!(result["curve"]["pressure"], json!([50.0, 95.0, 150.0]));
+    let k = result["curve"]["stiffness"].as_array().unwrap();
+    let d = result["curve"]["deflection"].as_array().unwrap();
+    assert!(
+        k[0].as_f64() < k[1].as_f64() && k[1].as_f64() < k[2].as_f64(),
+        "stiffness rises with the pressure: {k:?}"
+    );
+    assert!(
+        d[0].as_f64() > d[1].as_f64() && d[1].as_f64() > d[2].as_f64(),
+        "deflection falls with the pressure: {d:?}"
+    );
+
+    // A long sweep shows its points as progress and stops at a cancel between them.
+    let pressures: Vec<f64> = (0..200).map(|k| 50.0 + 0.5 * k as f64).collect();
+    let r = s
+        .post(
+            "/v1/jobs",
+            &json!({ "kind": "stiffness-vs-pressure", "tire_id": id, "pressures": pressures, "vertical_load": 1000, "grid": grid }),
+        )
+        .await;
+    let job_id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let running = s
+        .wait_job(&job_id, Duration::from_secs(30), |j| {
+            j["state"] == "running" && j.get("progress").is_some()
+        })
+        .await;
+    let progress = &running["progress"];
+    assert_eq!(progress["stage"], "stiffness-vs-pressure", "{progress}");
+    assert_eq!(progress["total"], 200);
+    assert!(progress["done"].as_u64().unwrap() < 200);
+    let r = s
+        .post(&format!("/v1/jobs/{job_id}/cancel"), &json!({}))
+        .await;
+    assert_eq!(r.status(), StatusCode::ACCEPTED);
+    let end = s
+        .wait_job(&job_id, Duration::from_secs(60), |j| {
+            j["state"] != "running"
+        })
+        .await;
+    assert_eq!(end["state"], "cancelled", "{end}");
+
+    // A load beyond the window fails its job, naming the point.
+    let r = s
+        .post(
+            "/v1/jobs",
+            &json!({ "kind": "load-deflection", "tire_id": id, "pressure": 95, "vertical_loads": [100, 50000], "max_deflection": 0.3, "grid": grid }),
+        )
+        .await;
+    let job_id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let failed = s
+        .wait_job(&job_id, Duration::from_secs(60), |j| {
+            j["state"] != "running" && j["state"] != "queued"
+        })
+        .await;
+    assert_eq!(failed["state"], "failed", "{failed}");
+    assert_eq!(failed["error"]["field"], "vertical_loads[1]");
+    assert!(failed["error"]["detail"]
+        .as_str()
+        .unwrap()
+        .contains("contact window"));
+
+    // Sweep requests are checked at submission, naming the field.
+    let sweep = |extra: Value| {
+        let mut body = json!({ "kind": "load-deflection", "tire_id": id, "pressure": 95, "vertical_loads": [1000] });
+        for (k, v) in extra.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        body
+    };
+    for (body, field) in [
+        (
+            sweep(json!({ "vertical_loads": [1000, -5] })),
+            "vertical_loads[1]",
+        ),
+        (sweep(json!({ "vertical_loads": [] })), "vertical_loads"),
+        (sweep(json!({ "pressure": 0 })), "pressure"),
+        (sweep(json!({ "loads": { "pressure": 95 } })), "loads"),
+        (sweep(json!({ "pressures": [95] })), "pressures"),
+        (sweep(json!({ "max_deflection": -1 })), "max_deflection"),
+        (sweep(json!({ "tire_id": "0123456789abcdef" })), "tire_id"),
+        (sweep(json!({ "spec": brewer() })), "tire_id"),
+        (
+            json!({ "kind": "load-deflection", "tire_id": id, "vertical_loads": [1000] }),
+            "pressure",
+        ),
+        (
+            json!({ "kind": "stiffness-vs-pressure", "tire_id": id, "pressures": [95] }),
+            "vertical_load",
+        ),
+        (
+            json!({ "tire_id": id, "vertical_load": 3 }),
+            "vertical_load",
+        ),
+        (json!({ "kind": "sideways", "tire_id": id }), "kind"),
+        (json!({ "grid": grid }), "spec"),
+    ] {
+        let p = problem(
+            s.post("/v1/jobs", &body).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-body",
+        )
+        .await;
+        assert_eq!(p["field"], field, "{body}: {p}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn concurrent_requests_share_one_factorization() {
     let dir = TempDir::new("single-flight");
     let s = Server::start(settings(&dir.0)).await;
@@ -943,7 +1152,11 @@ async fn a_job_runs_to_success_with_progress_timings_and_result() {
     assert_eq!(r.status(), StatusCode::ACCEPTED);
     let job: Value = r.json().await.unwrap();
     let id = job["id"].as_str().unwrap().to_string();
-    assert_eq!(job["state"], "queued");
+    assert_eq!(
+        (job["state"].as_str(), job["kind"].as_str()),
+        (Some("queued"), Some("solve")),
+        "a job without a kind is a full solve"
+    );
     assert_eq!(
         (job["grid"]["n_phi"].as_u64(), job["route"].as_str()),
         (Some(SLOW_GRID.0), Some("direct"))

@@ -7,8 +7,11 @@ use super::axle::{AxleDetail, AxleForceRequest};
 use super::error::Problem;
 use super::health::{Health, Readiness};
 use super::inflation::{FigureLink, FigureList, InflationRequest};
-use super::jobs::{Job, JobLinks, JobList, JobRequest, JobTimings};
-use super::store::{JobProgress, JobState, StageTimings};
+use super::jobs::{
+    Job, JobLinks, JobList, JobRequest, JobResult, JobTimings, LoadDeflectionCurve,
+    LoadDeflectionResult, StiffnessCurve, StiffnessVsPressureResult,
+};
+use super::store::{JobKind, JobProgress, JobState, StageTimings};
 use super::tires::{TireDetail, TireLinks, TireList, TireSummary};
 use crate::report::AxleReport;
 use utoipa::OpenApi;
@@ -40,13 +43,14 @@ service logs."
     ),
     components(schemas(
         Problem, TireSummary, TireDetail, TireList, TireLinks, InflationRequest, AxleForceRequest, AxleDetail, AxleReport,
-        FigureLink, FigureList, JobRequest, Job, JobList, JobLinks, JobTimings, JobState, JobProgress, StageTimings, Health, Readiness,
+        FigureLink, FigureList, JobRequest, JobKind, Job, JobList, JobLinks, JobTimings, JobState, JobProgress, StageTimings,
+        JobResult, LoadDeflectionResult, LoadDeflectionCurve, StiffnessVsPressureResult, StiffnessCurve, Health, Readiness,
     )),
     tags(
         (name = "tires", description = "Tire specs, content-addressed"),
         (name = "solves", description = "Synchronous solves of a stored tire"),
         (name = "plots", description = "The solver's figures as SVG"),
-        (name = "jobs", description = "Full solves in the background, persisted"),
+        (name = "jobs", description = "Full solves and loaded-tire sweeps in the background, persisted"),
         (name = "operations", description = "Probes, metrics, this document"),
     )
 )]

@@ -67,6 +67,7 @@ impl AppState {
         let runner = Arc::new(Runner::new(
             Arc::clone(&jobs),
             Arc::clone(&systems),
+            Arc::clone(&contacts),
             Arc::clone(&metrics),
         ));
         Ok(Self(Arc::new(Shared {

@@ -11,17 +11,31 @@
 //! At shutdown workers stop claiming, interrupt their running jobs the same way, and
 //! put them back in the queue: they run again at the next start, as do jobs a crash
 //! left running (see `store::JobStore::recover`). A job taken from the queue uses a
-//! cached factorization when the request path has one; it does not add its own to
-//! the cache, whose budget is sized for the request path.
+//! cached factorization or prepared contact when the request path has one; it does
+//! not add its own to the caches, whose budgets are sized for the request path.
+//!
+//! A sweep reports its progress as points done out of points asked and hears a
+//! cancel between points as well as inside each build. That, the caches and a report
+//! per point are why the sweeps are run point by point here rather than through the
+//! core's `load_deflection` and `stiffness_vs_pressure`, which they follow.
 
-use super::JobRequest;
+use super::{
+    Checked, JobRequest, JobResult, LoadDeflectionCurve, LoadDeflectionResult, Plan,
+    StiffnessCurve, StiffnessVsPressureResult,
+};
+use crate::core::contact::{Contact, ContactSetup, Drive, RoadContact};
 use crate::core::progress::Control;
 use crate::core::solution::Solution;
 use crate::core::solve::System;
+use crate::core::tire::{Loads, Tire};
 use crate::core::CoreError;
-use crate::report::SolveReport;
-use crate::service::cache::{SystemCache, SystemKey};
+use crate::report::{AxleReport, Detail, SolveReport};
+use crate::service::axle::solve_error;
+use crate::service::cache::{
+    BuildCache, BuildKey, ContactCache, ContactKey, SystemCache, SystemKey, Weighed,
+};
 use crate::service::error::ApiError;
+use crate::service::inflation::Source;
 use crate::service::metrics::Metrics;
 use crate::service::store::{Claimed, JobProgress, JobStore, Outcome, StageTimings};
 use std::collections::HashMap;
@@ -60,25 +74,42 @@ enum RunEnd {
         timings: StageTimings,
     },
     Failed {
-        error: ApiError,
+        /// Boxed: runs pass their end back through `?`, and an error is the rare way.
+        error: Box<ApiError>,
         timings: Option<StageTimings>,
     },
     Stopped,
 }
 
+impl RunEnd {
+    fn failed(error: ApiError, timings: Option<StageTimings>) -> Self {
+        RunEnd::Failed {
+            error: Box::new(error),
+            timings,
+        }
+    }
+}
+
 pub struct Runner {
     store: Arc<dyn JobStore>,
-    cache: Arc<SystemCache>,
+    systems: Arc<SystemCache>,
+    contacts: Arc<ContactCache>,
     metrics: Arc<Metrics>,
     wake: Notify,
     running: Mutex<HashMap<String, Arc<JobControl>>>,
 }
 
 impl Runner {
-    pub fn new(store: Arc<dyn JobStore>, cache: Arc<SystemCache>, metrics: Arc<Metrics>) -> Self {
+    pub fn new(
+        store: Arc<dyn JobStore>,
+        systems: Arc<SystemCache>,
+        contacts: Arc<ContactCache>,
+        metrics: Arc<Metrics>,
+    ) -> Self {
         Self {
             store,
-            cache,
+            systems,
+            contacts,
             metrics,
             wake: Notify::new(),
             running: Mutex::new(HashMap::new()),
@@ -151,10 +182,13 @@ impl Runner {
                 control.cancel.store(true, Ordering::Release);
             }
             let (progress_tx, mut progress_rx) = watch::channel(None::<JobProgress>);
-            let (cache, metrics, c) = (Arc::clone(&self.cache), Arc::clone(&self.metrics), Arc::clone(&control));
+            let (systems, contacts, metrics, c) = (Arc::clone(&self.systems), Arc::clone(&self.contacts), Arc::clone(&self.metrics), Arc::clone(&control));
             let span = tracing::Span::current();
             let started = Instant::now();
-            let mut task = tokio::task::spawn_blocking(move || span.in_scope(|| run(&job.input_json, &cache, &metrics, &c, &progress_tx)));
+            let mut task = tokio::task::spawn_blocking(move || {
+                let run = Run { systems: &systems, contacts: &contacts, metrics: &metrics, control: &c, progress: &progress_tx };
+                span.in_scope(|| run.run(&job.input_json))
+            });
             let mut heartbeat = tokio::time::interval(HEARTBEAT);
             heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
             let end = loop {
@@ -177,7 +211,7 @@ impl Runner {
             };
             self.running.lock().unwrap_or_else(|e| e.into_inner()).remove(&id);
             let run_s = started.elapsed().as_secs_f64();
-            let end = end.unwrap_or_else(|e| RunEnd::Failed { error: ApiError::internal(format!("job task failed: {e}")), timings: None });
+            let end = end.unwrap_or_else(|e| RunEnd::failed(ApiError::internal(format!("job task failed: {e}")), None));
             let (outcome, state) = match end {
                 RunEnd::Done { report_json, timings } => (Some(Outcome::Succeeded { report_json, timings }), "succeeded"),
                 RunEnd::Failed { error, timings } => {
@@ -206,128 +240,299 @@ impl Runner {
     }
 }
 
-/// Runs one job to its end, on a blocking thread.
-fn run(
-    input_json: &str,
-    cache: &SystemCache,
-    metrics: &Metrics,
-    control: &JobControl,
-    progress: &watch::Sender<Option<JobProgress>>,
-) -> RunEnd {
-    let report = |stage: &str, done: usize, total: usize| {
-        progress.send_replace(Some(JobProgress {
+/// A run of one job on its blocking thread, and what it works with.
+struct Run<'a> {
+    systems: &'a SystemCache,
+    contacts: &'a ContactCache,
+    metrics: &'a Metrics,
+    control: &'a JobControl,
+    progress: &'a watch::Sender<Option<JobProgress>>,
+}
+
+/// How a core error ends a run: a stop it heard, or a failure.
+fn ended(e: CoreError, timings: Option<StageTimings>) -> RunEnd {
+    match e {
+        CoreError::Cancelled { .. } => RunEnd::Stopped,
+        e => RunEnd::failed(e.into(), timings),
+    }
+}
+
+/// A run that got as far as its result, or how it ended before.
+type Ran = Result<(StageTimings, JobResult), RunEnd>;
+
+/// A contact solve's refusal of the sweep's point `field`.
+fn refused(e: CoreError, field: &str, timings: StageTimings) -> RunEnd {
+    RunEnd::failed(solve_error(e, field, Source::Body), Some(timings))
+}
+
+/// Timings before any stage, for a run that will AND in whether each prepared value
+/// came from the cache.
+fn fresh_timings() -> StageTimings {
+    StageTimings {
+        cached_factorization: true,
+        ..StageTimings::default()
+    }
+}
+
+impl Run<'_> {
+    fn report(&self, stage: &str, done: usize, total: usize) {
+        self.progress.send_replace(Some(JobProgress {
             stage: stage.to_owned(),
             done: done as u64,
             total: total as u64,
         }));
-    };
-    let req: JobRequest = match crate::spec::parse_json(input_json.as_bytes()) {
-        Ok(r) => r,
-        Err(e) => {
-            return RunEnd::Failed {
-                error: ApiError::internal(format!("stored job input does not parse: {e}")),
-                timings: None,
-            }
-        }
-    };
-    // Checked at submission; checked again because the physics' rules may have grown
-    // stricter since, and the budget no longer matters once accepted.
-    let checked = match req.check(u64::MAX) {
-        Ok(c) => c,
-        Err(error) => {
-            return RunEnd::Failed {
-                error,
-                timings: None,
-            }
-        }
-    };
-    let mut timings = StageTimings::default();
-    let start = Instant::now();
-    let key = SystemKey {
-        tire: req.spec.id().into(),
-        grid: checked.grid,
-        route: checked.route,
-    };
-    let system = match cache.peek(&key) {
-        Some(s) => {
-            timings.cached_factorization = true;
-            s
-        }
-        None => {
-            let mut sink = |stage: &str, done: usize, total: usize| {
-                report(stage, done, total);
-                if control.should_stop() {
-                    Control::Stop
-                } else {
-                    Control::Continue
-                }
-            };
-            match System::build(&checked.tire, checked.grid, checked.route, &mut sink) {
-                Ok(s) => Arc::new(s),
-                Err(CoreError::Cancelled { .. }) => return RunEnd::Stopped,
-                Err(e) => {
-                    return RunEnd::Failed {
-                        error: e.into(),
-                        timings: None,
-                    }
-                }
-            }
-        }
-    };
-    timings.build_seconds = start.elapsed().as_secs_f64();
-    metrics.solve_stage("build", "job", timings.build_seconds);
-    tracing::info!(
-        build_ms = timings.build_seconds * 1e3,
-        cached = timings.cached_factorization,
-        "factorized"
-    );
-    if control.should_stop() {
-        return RunEnd::Stopped;
     }
-    report("solve", 0, 1);
-    let loads = req.loads().to_loads(checked.tire.units);
-    let start = Instant::now();
-    let solution = match Solution::solve(&system, &loads) {
-        Ok(s) => s,
-        Err(e) => {
-            return RunEnd::Failed {
-                error: e.into(),
-                timings: Some(timings),
-            }
+
+    fn heed(&self) -> Control {
+        if self.control.should_stop() {
+            Control::Stop
+        } else {
+            Control::Continue
         }
-    };
-    timings.solve_seconds = start.elapsed().as_secs_f64();
-    metrics.solve_stage("solve", "job", timings.solve_seconds);
-    if control.should_stop() {
-        return RunEnd::Stopped;
     }
-    report("report", 0, 1);
-    let start = Instant::now();
-    let report_json = match serde_json::to_string(&SolveReport::new(
-        &system,
-        checked.tire.units,
-        loads.pressure,
-        &solution,
-        req.detail,
-    )) {
-        Ok(j) => j,
-        Err(e) => {
-            return RunEnd::Failed {
-                error: ApiError::internal(e),
-                timings: Some(timings),
-            }
+
+    /// A progress sink for the core that passes its stages on and hears a stop.
+    fn sink(&self) -> impl FnMut(&str, usize, usize) -> Control + '_ {
+        |stage, done, total| {
+            self.report(stage, done, total);
+            self.heed()
         }
-    };
-    timings.report_seconds = start.elapsed().as_secs_f64();
-    metrics.solve_stage("report", "job", timings.report_seconds);
-    tracing::info!(
-        solve_ms = timings.solve_seconds * 1e3,
-        report_ms = timings.report_seconds * 1e3,
-        bytes = report_json.len(),
-        "solved"
-    );
-    RunEnd::Done {
-        report_json,
-        timings,
+    }
+
+    /// Runs the job stored as `input_json` to its end.
+    fn run(&self, input_json: &str) -> RunEnd {
+        let req: JobRequest = match crate::spec::parse_json(input_json.as_bytes()) {
+            Ok(r) => r,
+            Err(e) => {
+                return RunEnd::failed(
+                    ApiError::internal(format!("stored job input does not parse: {e}")),
+                    None,
+                )
+            }
+        };
+        // Checked at submission; checked again because the physics' rules may have grown
+        // stricter since, and the budget no longer matters once accepted.
+        let Checked {
+            tire,
+            tire_id,
+            grid,
+            route,
+            plan,
+        } = match req.check(u64::MAX) {
+            Ok(c) => c,
+            Err(error) => return RunEnd::failed(error, None),
+        };
+        let ran = match plan {
+            Plan::Solve { loads, detail } => {
+                let key = SystemKey {
+                    tire: tire_id,
+                    grid,
+                    route,
+                };
+                self.solve(&tire, &key, &loads, detail)
+            }
+            Plan::LoadDeflection {
+                pressure,
+                setup,
+                loads,
+            } => self.load_deflection(&tire, &tire_id, pressure, &setup, &loads),
+            Plan::StiffnessVsPressure {
+                pressures,
+                load,
+                setup,
+            } => self.stiffness_vs_pressure(&tire, &tire_id, &pressures, load, &setup),
+        };
+        match ran {
+            Ok((timings, result)) => self.done(timings, result),
+            Err(end) => end,
+        }
+    }
+
+    /// Ends the run here when a stop was heard.
+    fn go_on(&self) -> Result<(), RunEnd> {
+        if self.control.should_stop() {
+            Err(RunEnd::Stopped)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The request path's cached value for `key`, or one built here by `build`, timed
+    /// into `timings` as solver stage `stage`.
+    fn prepared<K: BuildKey, V: Weighed>(
+        &self,
+        cache: &BuildCache<K, V>,
+        key: &K,
+        stage: &'static str,
+        timings: &mut StageTimings,
+        build: impl FnOnce() -> Result<V, CoreError>,
+    ) -> Result<Arc<V>, CoreError> {
+        let start = Instant::now();
+        let (value, cached) = match cache.peek(key) {
+            Some(v) => (v, true),
+            None => (Arc::new(build()?), false),
+        };
+        let seconds = start.elapsed().as_secs_f64();
+        timings.build_seconds += seconds;
+        timings.cached_factorization &= cached;
+        self.metrics.solve_stage(stage, "job", seconds);
+        tracing::info!(build_ms = seconds * 1e3, cached, stage, "prepared");
+        Ok(value)
+    }
+
+    /// Times `solve` into `timings` as solver stage `stage`.
+    fn timed<T>(
+        &self,
+        stage: &'static str,
+        timings: &mut StageTimings,
+        solve: impl FnOnce() -> T,
+    ) -> T {
+        let start = Instant::now();
+        let out = solve();
+        let seconds = start.elapsed().as_secs_f64();
+        timings.solve_seconds += seconds;
+        self.metrics.solve_stage(stage, "job", seconds);
+        out
+    }
+
+    /// Serialises `result` and ends the run, adding the time to the report stage.
+    fn done(&self, mut timings: StageTimings, result: JobResult) -> RunEnd {
+        self.report("report", 0, 1);
+        let start = Instant::now();
+        let report_json = match serde_json::to_string(&result) {
+            Ok(j) => j,
+            Err(e) => return RunEnd::failed(ApiError::internal(e), Some(timings)),
+        };
+        timings.report_seconds += start.elapsed().as_secs_f64();
+        self.metrics
+            .solve_stage("report", "job", timings.report_seconds);
+        tracing::info!(
+            solve_ms = timings.solve_seconds * 1e3,
+            report_ms = timings.report_seconds * 1e3,
+            bytes = report_json.len(),
+            "solved"
+        );
+        RunEnd::Done {
+            report_json,
+            timings,
+        }
+    }
+
+    /// A full solve.
+    fn solve(&self, tire: &Tire, key: &SystemKey, loads: &Loads, detail: Detail) -> Ran {
+        let mut timings = fresh_timings();
+        let system = self
+            .prepared(self.systems, key, "build", &mut timings, || {
+                System::build(tire, key.grid, key.route, &mut self.sink())
+            })
+            .map_err(|e| ended(e, None))?;
+        self.go_on()?;
+        self.report("solve", 0, 1);
+        let solution = self
+            .timed("solve", &mut timings, || Solution::solve(&system, loads))
+            .map_err(|e| ended(e, Some(timings)))?;
+        self.go_on()?;
+        let start = Instant::now();
+        let report = SolveReport::new(&system, tire.units, loads.pressure, &solution, detail);
+        timings.report_seconds = start.elapsed().as_secs_f64();
+        Ok((timings, JobResult::Solve(Box::new(report))))
+    }
+
+    /// Axle forces at one pressure over `loads`, each solve warm-started from the one
+    /// before, on one prepared contact; progress counts the loads.
+    fn load_deflection(
+        &self,
+        tire: &Tire,
+        tire_id: &Arc<str>,
+        pressure: f64,
+        setup: &ContactSetup,
+        loads: &[f64],
+    ) -> Ran {
+        let mut timings = fresh_timings();
+        let key = ContactKey::new(Arc::clone(tire_id), pressure, setup);
+        let rc = self
+            .prepared(self.contacts, &key, "contact_build", &mut timings, || {
+                RoadContact::build(tire, pressure, setup, &mut self.sink())
+            })
+            .map_err(|e| ended(e, None))?;
+        let n = loads.len();
+        let mut curve = LoadDeflectionCurve {
+            load: Vec::with_capacity(n),
+            deflection: Vec::with_capacity(n),
+            stiffness: Vec::with_capacity(n),
+        };
+        let mut reports = Vec::with_capacity(n);
+        let mut last: Option<Contact> = None;
+        for (k, &load) in loads.iter().enumerate() {
+            self.go_on()?;
+            self.report("load-deflection", k, n);
+            let contact = self
+                .timed("contact_solve", &mut timings, || {
+                    rc.solve_from(Drive::Load(load), last.as_ref())
+                })
+                .map_err(|e| refused(e, &format!("vertical_loads[{k}]"), timings))?;
+            let start = Instant::now();
+            reports.push(AxleReport::new(&rc, &contact, tire.units, Detail::Summary));
+            timings.report_seconds += start.elapsed().as_secs_f64();
+            curve.load.push(contact.load);
+            curve.deflection.push(contact.deflection);
+            curve.stiffness.push(contact.stiffness);
+            last = Some(contact);
+        }
+        self.report("load-deflection", n, n);
+        let result = LoadDeflectionResult {
+            units: tire.units.into(),
+            pressure,
+            curve,
+            reports,
+        };
+        Ok((timings, JobResult::LoadDeflection(result)))
+    }
+
+    /// Vertical stiffness and deflection at one load over `pressures`, one prepared
+    /// contact each; progress counts the pressures.
+    fn stiffness_vs_pressure(
+        &self,
+        tire: &Tire,
+        tire_id: &Arc<str>,
+        pressures: &[f64],
+        load: f64,
+        setup: &ContactSetup,
+    ) -> Ran {
+        let mut timings = fresh_timings();
+        let n = pressures.len();
+        let mut curve = StiffnessCurve {
+            pressure: Vec::with_capacity(n),
+            stiffness: Vec::with_capacity(n),
+            deflection: Vec::with_capacity(n),
+        };
+        for (k, &pressure) in pressures.iter().enumerate() {
+            self.go_on()?;
+            self.report("stiffness-vs-pressure", k, n);
+            let key = ContactKey::new(Arc::clone(tire_id), pressure, setup);
+            // The build's own stages are not shown: the progress counts pressures.
+            let rc = self
+                .prepared(self.contacts, &key, "contact_build", &mut timings, || {
+                    RoadContact::build(tire, pressure, setup, &mut |_: &str, _: usize, _: usize| {
+                        self.heed()
+                    })
+                })
+                .map_err(|e| ended(e, Some(timings)))?;
+            let contact = self
+                .timed("contact_solve", &mut timings, || {
+                    rc.solve(Drive::Load(load))
+                })
+                .map_err(|e| refused(e, &format!("pressures[{k}]"), timings))?;
+            curve.pressure.push(pressure);
+            curve.stiffness.push(contact.stiffness);
+            curve.deflection.push(contact.deflection);
+        }
+        self.report("stiffness-vs-pressure", n, n);
+        let result = StiffnessVsPressureResult {
+            units: tire.units.into(),
+            vertical_load: load,
+            curve,
+        };
+        Ok((timings, JobResult::StiffnessVsPressure(result)))
     }
 }

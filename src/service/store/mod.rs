@@ -109,10 +109,39 @@ impl JobState {
     }
 }
 
+/// What a job computes: `solve` (the default), a full solve with a `SolveReport` as
+/// its result; `load-deflection`, the loaded tire at one pressure over a list of
+/// vertical loads (`LoadDeflectionResult`); `stiffness-vs-pressure`, the loaded tire
+/// at one vertical load over a list of pressures (`StiffnessVsPressureResult`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum JobKind {
+    /// A full solve of a spec's loads; the result is a `SolveReport`.
+    #[default]
+    Solve,
+    /// The loaded tire at one pressure over a list of vertical loads; the result is
+    /// a `LoadDeflectionResult`.
+    LoadDeflection,
+    /// The loaded tire at one vertical load over a list of pressures; the result is
+    /// a `StiffnessVsPressureResult`.
+    StiffnessVsPressure,
+}
+
+impl JobKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobKind::Solve => "solve",
+            JobKind::LoadDeflection => "load-deflection",
+            JobKind::StiffnessVsPressure => "stiffness-vs-pressure",
+        }
+    }
+}
+
 /// The last progress a running job reported.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct JobProgress {
-    /// Solver stage, e.g. "factorize harmonics" or "sparse LU".
+    /// Solver stage, e.g. "factorize harmonics" or "sparse LU"; for a sweep, its
+    /// kind, counting points.
     pub stage: String,
     /// Units of the stage done.
     pub done: u64,
@@ -123,19 +152,22 @@ pub struct JobProgress {
 /// How long each stage of a finished solve took.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 pub struct StageTimings {
-    /// Assembly and factorization (zero when the factorization came from the cache).
+    /// Assembly and factorization (zero when the factorization came from the cache);
+    /// for a sweep, of every prepared contact.
     pub build_seconds: f64,
-    /// Back-substitution and post-processing.
+    /// Back-substitution and post-processing; for a sweep, every contact solve.
     pub solve_seconds: f64,
-    /// Building and serialising the report.
+    /// Building and serialising the report (the reports, for a sweep).
     pub report_seconds: f64,
-    /// The factorization was taken from the request path's cache.
+    /// The factorization was taken from the request path's cache (for a sweep, every
+    /// prepared contact was).
     pub cached_factorization: bool,
 }
 
 /// What a job solves, in short (the full input is kept apart).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobSummary {
+    pub kind: JobKind,
     pub tire_id: String,
     pub tire_name: Option<String>,
     pub n_phi: usize,

@@ -18,7 +18,8 @@ use std::sync::{Arc, Mutex};
 pub const DATABASE_FILE: &str = "carcass.sqlite3";
 
 /// Schema version kept in `PRAGMA user_version`; each step upgrades from the one before.
-const MIGRATIONS: [&str; 1] = ["
+const MIGRATIONS: [&str; 2] = [
+    "
     CREATE TABLE tires (
         id TEXT PRIMARY KEY,
         spec TEXT NOT NULL,
@@ -49,10 +50,13 @@ const MIGRATIONS: [&str; 1] = ["
         job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
         report TEXT NOT NULL
     );
-"];
+",
+    // Jobs of the loaded tire beside full solves; every job stored before is a full solve.
+    "ALTER TABLE jobs ADD COLUMN kind TEXT NOT NULL DEFAULT 'solve';",
+];
 
 const JOB_COLUMNS: &str =
-    "id, state, tire_id, tire_name, n_phi, n_xi, route, detail, created_ms, started_ms, finished_ms, attempts, cancel_requested, progress, error, timings";
+    "id, state, tire_id, tire_name, n_phi, n_xi, route, detail, created_ms, started_ms, finished_ms, attempts, cancel_requested, progress, error, timings, kind";
 
 pub struct SqliteStore {
     conn: Arc<Mutex<Connection>>,
@@ -91,6 +95,7 @@ fn job_row(row: &Row<'_>) -> rusqlite::Result<JobRecord> {
             rusqlite::Error::InvalidColumnType(1, state, rusqlite::types::Type::Text)
         })?,
         summary: JobSummary {
+            kind: from_wire_name(row.get(16)?)?,
             tire_id: row.get(2)?,
             tire_name: row.get(3)?,
             n_phi: row.get(4)?,
@@ -234,8 +239,8 @@ impl JobStore for SqliteStore {
             }
             let s = &job.summary;
             tx.execute(
-                "INSERT INTO jobs (id, state, input, tire_id, tire_name, n_phi, n_xi, route, detail, created_ms) VALUES (?1, 'queued', ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
-                params![job.id, job.input_json, s.tire_id, s.tire_name, s.n_phi, s.n_xi, wire_name(&s.route), wire_name(&s.detail), now_ms()],
+                "INSERT INTO jobs (id, state, input, tire_id, tire_name, n_phi, n_xi, route, detail, created_ms, kind) VALUES (?1, 'queued', ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+                params![job.id, job.input_json, s.tire_id, s.tire_name, s.n_phi, s.n_xi, wire_name(&s.route), wire_name(&s.detail), now_ms(), s.kind.as_str()],
             )?;
             let record = must_get(&tx, &job.id)?;
             tx.commit()?;
@@ -411,6 +416,7 @@ mod tests {
             id: id.into(),
             input_json: "{}".into(),
             summary: JobSummary {
+                kind: JobKind::LoadDeflection,
                 tire_id: "t".into(),
                 tire_name: None,
                 n_phi: 61,
@@ -456,6 +462,7 @@ mod tests {
             ),
             ("a", JobState::Running, 1)
         );
+        assert_eq!(claimed.record.summary.kind, JobKind::LoadDeflection);
         assert_eq!(
             store.counts().await.unwrap(),
             QueueCounts {
@@ -533,6 +540,32 @@ mod tests {
             "results go with their job"
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[tokio::test]
+    async fn a_database_of_the_first_schema_is_upgraded_and_its_jobs_are_full_solves() {
+        let dir = temp_dir("upgrade");
+        std::fs::create_dir_all(&dir).unwrap();
+        let c = Connection::open(dir.join(DATABASE_FILE)).unwrap();
+        c.execute_batch(MIGRATIONS[0]).unwrap();
+        c.pragma_update(None, "user_version", 1).unwrap();
+        c.execute(
+            "INSERT INTO jobs (id, state, input, tire_id, n_phi, n_xi, route, detail, created_ms) VALUES ('old', 'queued', '{}', 't', 61, 180, 'fourier', 'summary', 1)",
+            [],
+        )
+        .unwrap();
+        drop(c);
+        let store = SqliteStore::open(&dir).unwrap();
+        let old = store.job("old".into()).await.unwrap().unwrap();
+        assert_eq!(
+            (old.summary.kind, old.state),
+            (JobKind::Solve, JobState::Queued)
+        );
+        store.submit(job("new"), 9).await.unwrap();
+        let new = store.job("new".into()).await.unwrap().unwrap();
+        assert_eq!(new.summary.kind, JobKind::LoadDeflection);
+        drop(store);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[tokio::test]
