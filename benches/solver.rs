@@ -152,22 +152,34 @@ fn loaded(c: &mut Criterion) {
     use carcass::report::AxleReport;
     let tire = brewer();
     let grid = Grid::new(61, 180, "g").unwrap();
-    let setup = ContactSetup { grid, route: Route::Fourier, tread_offset: 0.0, max_deflection: 2.5 };
+    let setup = ContactSetup {
+        grid,
+        route: Route::Fourier,
+        tread_offset: 0.0,
+        max_deflection: 2.5,
+    };
     let mut g = c.benchmark_group("loaded 61x180");
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(5));
-    g.bench_function("prestressed factorization and contact window", |b| b.iter(|| black_box(RoadContact::build(&tire, 95.0, &setup, &mut Silent).unwrap())));
+    g.bench_function("prestressed factorization and contact window", |b| {
+        b.iter(|| black_box(RoadContact::build(&tire, 95.0, &setup, &mut Silent).unwrap()))
+    });
     let rc = RoadContact::build(&tire, 95.0, &setup, &mut Silent).unwrap();
     for load in [1000.0, 3000.0, 9000.0] {
         g.bench_function(format!("cached load request, {load} lbf"), |b| {
             b.iter(|| {
                 let c = rc.solve(Drive::Load(load)).unwrap();
-                black_box(serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units, Detail::Summary)).unwrap())
+                black_box(
+                    serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units, Detail::Summary))
+                        .unwrap(),
+                )
             })
         });
     }
     let loads: Vec<f64> = (1..=20).map(|k| 450.0 * k as f64).collect();
-    g.bench_function("20-point load-deflection sweep to 9000 lbf", |b| b.iter(|| black_box(load_deflection(&rc, &loads).unwrap())));
+    g.bench_function("20-point load-deflection sweep to 9000 lbf", |b| {
+        b.iter(|| black_box(load_deflection(&rc, &loads).unwrap()))
+    });
 }
 
 criterion_group!(loaded_benches, loaded);

@@ -57,7 +57,9 @@ impl CaseArgs {
         let path = self.spec.display();
         let bytes = std::fs::read(&self.spec).with_context(|| format!("reading {path}"))?;
         let spec = TireSpec::from_json(&bytes).map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
-        let mut tire = spec.validate().map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
+        let mut tire = spec
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{path}: {e}"))?;
         if let Some(p) = self.pressure {
             if !p.is_finite() {
                 bail!("--pressure must be a finite number");
@@ -74,7 +76,12 @@ impl CaseArgs {
         }
         .into();
         grid.check_budget(route, CLI_BUDGET)?;
-        Ok(Case { spec, tire, grid, route })
+        Ok(Case {
+            spec,
+            tire,
+            grid,
+            route,
+        })
     }
 }
 
@@ -93,9 +100,17 @@ pub enum DetailArg {
 
 /// Parses "61x180".
 pub fn parse_grid(s: &str) -> anyhow::Result<Grid> {
-    let Some((a, b)) = s.split_once(['x', 'X']) else { bail!("--grid: expected N_PHIxN_XI such as 61x180, got {s:?}") };
-    let n_phi: usize = a.trim().parse().with_context(|| format!("--grid: {a:?} is not a whole number"))?;
-    let n_xi: usize = b.trim().parse().with_context(|| format!("--grid: {b:?} is not a whole number"))?;
+    let Some((a, b)) = s.split_once(['x', 'X']) else {
+        bail!("--grid: expected N_PHIxN_XI such as 61x180, got {s:?}")
+    };
+    let n_phi: usize = a
+        .trim()
+        .parse()
+        .with_context(|| format!("--grid: {a:?} is not a whole number"))?;
+    let n_xi: usize = b
+        .trim()
+        .parse()
+        .with_context(|| format!("--grid: {b:?} is not a whole number"))?;
     Ok(Grid::new(n_phi, n_xi, "--grid")?)
 }
 
@@ -103,7 +118,12 @@ pub fn parse_grid(s: &str) -> anyhow::Result<Grid> {
 const CLI_BUDGET: u64 = 8 << 30;
 
 pub fn run(args: SolveArgs) -> anyhow::Result<()> {
-    let Case { spec, tire, grid, route } = args.case.resolve()?;
+    let Case {
+        spec,
+        tire,
+        grid,
+        route,
+    } = args.case.resolve()?;
     let t0 = Instant::now();
     let system = System::build(&tire, grid, route, &mut Silent)?;
     let t_build = t0.elapsed();
@@ -120,7 +140,10 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let report = SolveReport::new(&system, tire.units, pressure, &sol, Detail::Summary);
-        print!("{}", table(&spec, &report, t_build.as_secs_f64(), t_solve.as_secs_f64()));
+        print!(
+            "{}",
+            table(&spec, &report, t_build.as_secs_f64(), t_solve.as_secs_f64())
+        );
     }
     if let Some(dir) = &args.out {
         write_outputs(dir, &system, &sol, tire.units, pressure)?;
@@ -136,15 +159,29 @@ fn table(spec: &TireSpec, r: &SolveReport, t_build: f64, t_solve: f64) -> String
     let mut s = String::new();
     let name = spec.name.as_deref().unwrap_or("(unnamed tire)");
     let _ = writeln!(s, "{name}");
-    let _ = writeln!(s, "  grid {} x {}, route {:?}, pressure {} {}", r.grid.n_phi, r.grid.n_xi, r.route, r.pressure, u.pressure);
-    let _ = writeln!(s, "  factorize {:.3} ms, solve {:.3} ms", 1e3 * t_build, 1e3 * t_solve);
+    let _ = writeln!(
+        s,
+        "  grid {} x {}, route {:?}, pressure {} {}",
+        r.grid.n_phi, r.grid.n_xi, r.route, r.pressure, u.pressure
+    );
+    let _ = writeln!(
+        s,
+        "  factorize {:.3} ms, solve {:.3} ms",
+        1e3 * t_build,
+        1e3 * t_solve
+    );
     let _ = writeln!(s);
     let _ = writeln!(s, "  {:<28} {:>14}  unit / where", "quantity", "value");
     let row = |s: &mut String, k: &str, v: f64, unit: &str| {
         let _ = writeln!(s, "  {k:<28} {v:>14.6e}  {unit}");
     };
     row(&mut s, "crown growth", r.summary.crown_growth, &u.length);
-    row(&mut s, "section width growth", r.summary.section_width_growth, &u.length);
+    row(
+        &mut s,
+        "section width growth",
+        r.summary.section_width_growth,
+        &u.length,
+    );
     for (name, p) in &r.summary.peaks {
         let unit = match name.as_str() {
             "u" | "v" | "w" => u.length.clone(),
@@ -153,19 +190,65 @@ fn table(spec: &TireSpec, r: &SolveReport, t_build: f64, t_solve: f64) -> String
             n if n.starts_with("n_") => u.force_per_length.clone(),
             _ => u.moment_per_length.clone(),
         };
-        row(&mut s, &format!("peak {name}"), p.value, &format!("{unit} at s = {:.3}, xi = {:.1} deg", p.s, p.xi_deg));
+        row(
+            &mut s,
+            &format!("peak {name}"),
+            p.value,
+            &format!("{unit} at s = {:.3}, xi = {:.1} deg", p.s, p.xi_deg),
+        );
     }
-    for (label, b) in [("start bead", &r.summary.start_bead), ("end bead", &r.summary.end_bead)] {
-        row(&mut s, &format!("{label} meridional"), b.meridional, &u.force_per_length);
-        row(&mut s, &format!("{label} normal"), b.normal, &u.force_per_length);
-        row(&mut s, &format!("{label} moment"), b.moment, &u.moment_per_length);
-        row(&mut s, &format!("{label} axial force"), b.resultant.force[2], &u.force);
+    for (label, b) in [
+        ("start bead", &r.summary.start_bead),
+        ("end bead", &r.summary.end_bead),
+    ] {
+        row(
+            &mut s,
+            &format!("{label} meridional"),
+            b.meridional,
+            &u.force_per_length,
+        );
+        row(
+            &mut s,
+            &format!("{label} normal"),
+            b.normal,
+            &u.force_per_length,
+        );
+        row(
+            &mut s,
+            &format!("{label} moment"),
+            b.moment,
+            &u.moment_per_length,
+        );
+        row(
+            &mut s,
+            &format!("{label} axial force"),
+            b.resultant.force[2],
+            &u.force,
+        );
     }
     let _ = writeln!(s);
     let c = &r.checks;
-    let _ = writeln!(s, "  checks: residual {:.2e} (tol {:.0e}), equilibrium {:.2e} (tol {:.0e}): {}", c.residual, c.residual_tolerance, c.equilibrium_error, c.equilibrium_tolerance, if c.passed { "passed" } else { "FAILED" });
+    let _ = writeln!(
+        s,
+        "  checks: residual {:.2e} (tol {:.0e}), equilibrium {:.2e} (tol {:.0e}): {}",
+        c.residual,
+        c.residual_tolerance,
+        c.equilibrium_error,
+        c.equilibrium_tolerance,
+        if c.passed { "passed" } else { "FAILED" }
+    );
     let v = &r.validity;
-    let _ = writeln!(s, "  validity: largest strain {:.3}%, largest rotation {:.2} deg: {}", 100.0 * v.max_strain, v.max_rotation_deg, if v.small_strain { "within the small-strain range" } else { "OUTSIDE the small-strain range" });
+    let _ = writeln!(
+        s,
+        "  validity: largest strain {:.3}%, largest rotation {:.2} deg: {}",
+        100.0 * v.max_strain,
+        v.max_rotation_deg,
+        if v.small_strain {
+            "within the small-strain range"
+        } else {
+            "OUTSIDE the small-strain range"
+        }
+    );
     if let Some(w) = &v.warning {
         let _ = writeln!(s, "  warning: {w}");
     }
@@ -173,7 +256,13 @@ fn table(spec: &TireSpec, r: &SolveReport, t_build: f64, t_solve: f64) -> String
 }
 
 /// Writes `report.json` (full detail), `profile.csv`, `grid.csv` and the SVG figures.
-pub fn write_outputs(dir: &std::path::Path, system: &System, sol: &Solution, units: crate::core::tire::Units, pressure: f64) -> anyhow::Result<()> {
+pub fn write_outputs(
+    dir: &std::path::Path,
+    system: &System,
+    sol: &Solution,
+    units: crate::core::tire::Units,
+    pressure: f64,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let report = SolveReport::new(system, units, pressure, sol, Detail::Full);
     std::fs::write(dir.join("report.json"), serde_json::to_vec_pretty(&report)?)?;
@@ -223,7 +312,12 @@ pub struct LoadArgs {
     #[command(flatten)]
     pub case: CaseArgs,
     /// Vertical loads, comma-separated (each a separate answer).
-    #[arg(long, value_delimiter = ',', conflicts_with = "deflection", required_unless_present = "deflection")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        conflicts_with = "deflection",
+        required_unless_present = "deflection"
+    )]
     pub load: Vec<f64>,
     /// Deflections from the inflated free shape, comma-separated.
     #[arg(long, value_delimiter = ',')]
@@ -251,7 +345,9 @@ pub struct LoadArgs {
 pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
     let m = &tire.meridian;
     let n = 200;
-    let rs: Vec<f64> = (0..=n).map(|k| m.at(m.length() * k as f64 / n as f64).r).collect();
+    let rs: Vec<f64> = (0..=n)
+        .map(|k| m.at(m.length() * k as f64 / n as f64).r)
+        .collect();
     let hi = rs.iter().cloned().fold(f64::MIN, f64::max);
     let lo = rs.iter().cloned().fold(f64::MAX, f64::min);
     0.35 * (hi - lo)
@@ -260,27 +356,71 @@ pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     use crate::core::contact::{ContactSetup, Drive, RoadContact};
     use crate::report::AxleReport;
-    let Case { spec, tire, grid, route } = args.case.resolve()?;
+    let Case {
+        spec,
+        tire,
+        grid,
+        route,
+    } = args.case.resolve()?;
     let pressure = tire.loads.pressure;
-    let drives: Vec<Drive> = if args.deflection.is_empty() { args.load.iter().map(|&f| Drive::Load(f)).collect() } else { args.deflection.iter().map(|&d| Drive::Deflection(d)).collect() };
+    let drives: Vec<Drive> = if args.deflection.is_empty() {
+        args.load.iter().map(|&f| Drive::Load(f)).collect()
+    } else {
+        args.deflection
+            .iter()
+            .map(|&d| Drive::Deflection(d))
+            .collect()
+    };
     let window = args.max_deflection.unwrap_or_else(|| {
         let asked = args.deflection.iter().cloned().fold(0.0, f64::max);
-        if asked > 0.0 { 1.25 * asked } else { default_window(&tire) }
+        if asked > 0.0 {
+            1.25 * asked
+        } else {
+            default_window(&tire)
+        }
     });
     if !args.stiffness_vs_pressure.is_empty() {
-        let [load] = args.load[..] else { bail!("--stiffness-vs-pressure needs exactly one --load") };
-        let setup = ContactSetup { grid, route, tread_offset: args.tread_offset, max_deflection: window };
-        let curve = crate::core::contact::stiffness_vs_pressure(&tire, &setup, &args.stiffness_vs_pressure, load, &mut Silent)?;
+        let [load] = args.load[..] else {
+            bail!("--stiffness-vs-pressure needs exactly one --load")
+        };
+        let setup = ContactSetup {
+            grid,
+            route,
+            tread_offset: args.tread_offset,
+            max_deflection: window,
+        };
+        let curve = crate::core::contact::stiffness_vs_pressure(
+            &tire,
+            &setup,
+            &args.stiffness_vs_pressure,
+            load,
+            &mut Silent,
+        )?;
         let u = tire.units;
-        println!("vertical stiffness at {load} {}: grid {} x {}", u.force(), grid.n_phi, grid.n_xi);
-        println!("  {:>14} {:>18} {:>16}", format!("pressure [{}]", u.pressure()), format!("k [{}/{}]", u.force(), u.length()), format!("deflection [{}]", u.length()));
+        println!(
+            "vertical stiffness at {load} {}: grid {} x {}",
+            u.force(),
+            grid.n_phi,
+            grid.n_xi
+        );
+        println!(
+            "  {:>14} {:>18} {:>16}",
+            format!("pressure [{}]", u.pressure()),
+            format!("k [{}/{}]", u.force(), u.length()),
+            format!("deflection [{}]", u.length())
+        );
         for (p, k, d) in curve {
             println!("  {p:>14.2} {k:>18.1} {d:>16.4}");
         }
         return Ok(());
     }
     let t0 = Instant::now();
-    let setup = ContactSetup { grid, route, tread_offset: args.tread_offset, max_deflection: window };
+    let setup = ContactSetup {
+        grid,
+        route,
+        tread_offset: args.tread_offset,
+        max_deflection: window,
+    };
     let rc = RoadContact::build(&tire, pressure, &setup, &mut Silent)?;
     let t_build = t0.elapsed();
     let mut reports = Vec::new();
@@ -297,8 +437,28 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&list)?);
     } else {
         let u = tire.units;
-        println!("{} at {} {}: grid {} x {}, prestressed factorization and contact window {:.1} ms", spec.name.as_deref().unwrap_or("(unnamed tire)"), pressure, u.pressure(), grid.n_phi, grid.n_xi, 1e3 * t_build.as_secs_f64());
-        println!("  {:>10} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>6} {:>8}", format!("Fz [{}]", u.force()), format!("defl [{}]", u.length()), "k [F/L]", "area", "length", "width", "p_mean", "p/p_infl", "nodes", "ms");
+        println!(
+            "{} at {} {}: grid {} x {}, prestressed factorization and contact window {:.1} ms",
+            spec.name.as_deref().unwrap_or("(unnamed tire)"),
+            pressure,
+            u.pressure(),
+            grid.n_phi,
+            grid.n_xi,
+            1e3 * t_build.as_secs_f64()
+        );
+        println!(
+            "  {:>10} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>6} {:>8}",
+            format!("Fz [{}]", u.force()),
+            format!("defl [{}]", u.length()),
+            "k [F/L]",
+            "area",
+            "length",
+            "width",
+            "p_mean",
+            "p/p_infl",
+            "nodes",
+            "ms"
+        );
         for (r, t) in &reports {
             println!(
                 "  {:>10.1} {:>10.4} {:>10.1} {:>10.3} {:>9.3} {:>9.3} {:>9.1} {:>10.2} {:>6} {:>8.2}{}",
@@ -313,7 +473,10 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     }
     if let (Some(dir), Some(c)) = (&args.out, &last) {
         std::fs::create_dir_all(dir)?;
-        std::fs::write(dir.join("axle.json"), serde_json::to_vec_pretty(&AxleReport::new(&rc, c, tire.units, Detail::Profile))?)?;
+        std::fs::write(
+            dir.join("axle.json"),
+            serde_json::to_vec_pretty(&AxleReport::new(&rc, c, tire.units, Detail::Profile))?,
+        )?;
         for (name, svg) in crate::figures::loaded_figures(&rc, c, tire.units) {
             std::fs::write(dir.join(format!("{name}.svg")), svg)?;
         }

@@ -13,13 +13,23 @@ use crate::core::tire::Units;
 use crate::plot::{render, Chart, LineStyle, Series};
 
 /// Figure names in the order [`inflation_figures`] returns them.
-pub const FIGURES: [&str; 5] = ["cross-section", "displacements", "strains", "forces", "moments"];
+pub const FIGURES: [&str; 5] = [
+    "cross-section",
+    "displacements",
+    "strains",
+    "forces",
+    "moments",
+];
 
 const WIDTH: u32 = 720;
 const HEIGHT: u32 = 480;
 
 fn series(label: &str, xs: &[f64], ys: &[f64], style: LineStyle) -> Series {
-    Series { label: label.to_string(), points: xs.iter().copied().zip(ys.iter().copied()).collect(), style }
+    Series {
+        label: label.to_string(),
+        points: xs.iter().copied().zip(ys.iter().copied()).collect(),
+        style,
+    }
 }
 
 /// A magnification that makes the largest displacement visible: 1 when it is at
@@ -30,46 +40,101 @@ fn magnification(max_disp: f64, size: f64) -> f64 {
     }
     let want = 0.1 * size / max_disp;
     let p = 10f64.powf(want.log10().floor());
-    [5.0, 2.0, 1.0].into_iter().map(|m| m * p).find(|&f| f <= want).unwrap_or(p)
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&f| f <= want)
+        .unwrap_or(p)
 }
 
 /// Every figure of a solution, as (name, SVG document).
-pub fn inflation_figures(system: &System, sol: &Solution, units: Units) -> Vec<(&'static str, String)> {
+pub fn inflation_figures(
+    system: &System,
+    sol: &Solution,
+    units: Units,
+) -> Vec<(&'static str, String)> {
     let mesh = &system.mesh;
     let s: Vec<f64> = mesh.nodes.iter().map(|n| n.s).collect();
     let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
     let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
     let (ur, uz) = (sol.profile("u_r", 0.0), sol.profile("u_z", 0.0));
     let size = {
-        let span = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min);
+        let span = |v: &[f64]| {
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
         span(&r).max(span(&z))
     };
-    let max_disp = ur.iter().zip(&uz).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+    let max_disp = ur
+        .iter()
+        .zip(&uz)
+        .map(|(a, b)| a.hypot(*b))
+        .fold(0.0, f64::max);
     let mag = magnification(max_disp, size);
     let dr: Vec<f64> = r.iter().zip(&ur).map(|(a, b)| a + mag * b).collect();
     let dz: Vec<f64> = z.iter().zip(&uz).map(|(a, b)| a + mag * b).collect();
     let len = units.length();
     let along = format!("arc length from start bead s [{len}]");
-    let deformed = if mag == 1.0 { "deformed".to_string() } else { format!("deformed (displacements x{mag})") };
+    let deformed = if mag == 1.0 {
+        "deformed".to_string()
+    } else {
+        format!("deformed (displacements x{mag})")
+    };
     let cross = Chart {
         title: "Cross-section at xi = 0".into(),
         x_label: format!("axial position z [{len}]"),
         y_label: format!("radius r [{len}]"),
-        series: vec![series("undeformed", &z, &r, LineStyle::Dashed), series(&deformed, &dz, &dr, LineStyle::Solid)],
+        series: vec![
+            series("undeformed", &z, &r, LineStyle::Dashed),
+            series(&deformed, &dz, &dr, LineStyle::Solid),
+        ],
         equal_aspect: true,
     };
     let chart = |title: &str, unit: &str, names: &[(&str, &str)]| Chart {
         title: title.to_string(),
         x_label: along.clone(),
         y_label: unit.to_string(),
-        series: names.iter().map(|(q, label)| series(label, &s, &sol.profile(q, 0.0), LineStyle::Solid)).collect(),
+        series: names
+            .iter()
+            .map(|(q, label)| series(label, &s, &sol.profile(q, 0.0), LineStyle::Solid))
+            .collect(),
         equal_aspect: false,
     };
-    let disp = chart("Displacements at xi = 0", &format!("[{len}]"), &[("u", "u (meridional)"), ("v", "v (circumferential)"), ("w", "w (normal)")]);
-    let strains = chart("Membrane strains at xi = 0", "strain [-]", &[("eps_phi", "eps_phi"), ("eps_xi", "eps_xi"), ("gamma_phixi", "gamma_phixi")]);
-    let forces = chart("Force resultants at xi = 0", &format!("[{}]", units.force_per_length()), &[("n_phi", "N_phi"), ("n_xi", "N_xi"), ("n_phixi", "N_phixi")]);
-    let moments = chart("Moment resultants at xi = 0", &format!("[{}]", units.moment_per_length()), &[("m_phi", "M_phi"), ("m_xi", "M_xi"), ("m_phixi", "M_phixi")]);
-    FIGURES.into_iter().zip([cross, disp, strains, forces, moments].iter().map(|c| render(c, WIDTH, HEIGHT))).collect()
+    let disp = chart(
+        "Displacements at xi = 0",
+        &format!("[{len}]"),
+        &[
+            ("u", "u (meridional)"),
+            ("v", "v (circumferential)"),
+            ("w", "w (normal)"),
+        ],
+    );
+    let strains = chart(
+        "Membrane strains at xi = 0",
+        "strain [-]",
+        &[
+            ("eps_phi", "eps_phi"),
+            ("eps_xi", "eps_xi"),
+            ("gamma_phixi", "gamma_phixi"),
+        ],
+    );
+    let forces = chart(
+        "Force resultants at xi = 0",
+        &format!("[{}]", units.force_per_length()),
+        &[("n_phi", "N_phi"), ("n_xi", "N_xi"), ("n_phixi", "N_phixi")],
+    );
+    let moments = chart(
+        "Moment resultants at xi = 0",
+        &format!("[{}]", units.moment_per_length()),
+        &[("m_phi", "M_phi"), ("m_xi", "M_xi"), ("m_phixi", "M_phixi")],
+    );
+    FIGURES
+        .into_iter()
+        .zip(
+            [cross, disp, strains, forces, moments]
+                .iter()
+                .map(|c| render(c, WIDTH, HEIGHT)),
+        )
+        .collect()
 }
 
 /// Figure names in the order [`loaded_figures`] returns them.
@@ -77,7 +142,11 @@ pub const LOADED_FIGURES: [&str; 2] = ["contact-patch", "loaded-cross-section"];
 
 /// The contact-pressure map in the road plane and the loaded cross-section through
 /// the patch, as (name, SVG document).
-pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::contact::Contact, units: Units) -> Vec<(&'static str, String)> {
+pub fn loaded_figures(
+    rc: &crate::core::contact::RoadContact,
+    c: &crate::core::contact::Contact,
+    units: Units,
+) -> Vec<(&'static str, String)> {
     use crate::plot::{render_heatmap, Heatmap};
     let mesh = &rc.system.mesh;
     let len = units.length();
@@ -86,10 +155,23 @@ pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::c
     rows.sort_unstable();
     rows.dedup();
     let n_xi = mesh.grid.n_xi;
-    let mut cols: Vec<i64> = rc.candidates.iter().map(|k| if k.j > n_xi / 2 { k.j as i64 - n_xi as i64 } else { k.j as i64 }).collect();
+    let mut cols: Vec<i64> = rc
+        .candidates
+        .iter()
+        .map(|k| {
+            if k.j > n_xi / 2 {
+                k.j as i64 - n_xi as i64
+            } else {
+                k.j as i64
+            }
+        })
+        .collect();
     cols.sort_unstable();
     cols.dedup();
-    let x: Vec<f64> = cols.iter().map(|&j| rc.free_radius * (mesh.circ.dxi * j as f64).sin()).collect();
+    let x: Vec<f64> = cols
+        .iter()
+        .map(|&j| rc.free_radius * (mesh.circ.dxi * j as f64).sin())
+        .collect();
     // Heatmap rows must increase: W y = -z, so walk the nodes from the end bead side.
     let y: Vec<f64> = rows.iter().rev().map(|&i| -mesh.nodes[i].z).collect();
     let mut values = vec![vec![f64::NAN; x.len()]; y.len()];
@@ -97,13 +179,22 @@ pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::c
         if *f <= 0.0 {
             continue;
         }
-        let jj = if k.j > n_xi / 2 { k.j as i64 - n_xi as i64 } else { k.j as i64 };
+        let jj = if k.j > n_xi / 2 {
+            k.j as i64 - n_xi as i64
+        } else {
+            k.j as i64
+        };
         let col = cols.binary_search(&jj).expect("column");
         let row = rows.len() - 1 - rows.binary_search(&k.i).expect("row");
         values[row][col] = f / k.area;
     }
     let map = Heatmap {
-        title: format!("Contact pressure, load {:.0} {}, deflection {:.3} {len}", c.load, units.force(), c.deflection),
+        title: format!(
+            "Contact pressure, load {:.0} {}, deflection {:.3} {len}",
+            c.load,
+            units.force(),
+            c.deflection
+        ),
         x_label: format!("x forward [{len}]"),
         y_label: format!("y left [{len}]"),
         x,
@@ -116,7 +207,10 @@ pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::c
     let inc = c.increment.clone().with_fields(&rc.system);
     let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
     let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
-    let (ur0, uz0) = (rc.inflation.profile("u_r", 0.0), rc.inflation.profile("u_z", 0.0));
+    let (ur0, uz0) = (
+        rc.inflation.profile("u_r", 0.0),
+        rc.inflation.profile("u_z", 0.0),
+    );
     let (ur1, uz1) = (inc.profile("u_r", 0.0), inc.profile("u_z", 0.0));
     let add = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x + y).collect::<Vec<f64>>();
     let (ri, zi) = (add(&r, &ur0), add(&z, &uz0));
@@ -136,7 +230,10 @@ pub fn loaded_figures(rc: &crate::core::contact::RoadContact, c: &crate::core::c
         ],
         equal_aspect: true,
     };
-    vec![("contact-patch", render_heatmap(&map, WIDTH, HEIGHT)), ("loaded-cross-section", render(&cross, WIDTH, HEIGHT))]
+    vec![
+        ("contact-patch", render_heatmap(&map, WIDTH, HEIGHT)),
+        ("loaded-cross-section", render(&cross, WIDTH, HEIGHT)),
+    ]
 }
 
 #[cfg(test)]

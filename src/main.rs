@@ -3,7 +3,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "carcass", version, about = "Shell-theory tire model: solver and HTTP service")]
+#[command(
+    name = "carcass",
+    version,
+    about = "Shell-theory tire model: solver and HTTP service"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

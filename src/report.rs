@@ -5,10 +5,10 @@
 //! answer stays inside the small-strain, small-rotation range the linear theory
 //! assumes); a client should read both before the numbers.
 
-use crate::spec::RouteSpec;
 use crate::core::solution::{Solution, Wrench, QUANTITIES};
 use crate::core::solve::System;
 use crate::core::tire::Units;
+use crate::spec::RouteSpec;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -72,7 +72,10 @@ pub struct WrenchReport {
 
 impl From<Wrench> for WrenchReport {
     fn from(w: Wrench) -> Self {
-        Self { force: w.force, moment: w.moment }
+        Self {
+            force: w.force,
+            moment: w.moment,
+        }
     }
 }
 
@@ -171,7 +174,11 @@ fn ply_stresses(system: &System, sol: &Solution, xi: f64) -> Vec<Vec<PlyStressRe
         .map(|i| {
             sol.ply_stresses(mesh, i, xi)
                 .iter()
-                .map(|p| PlyStressReport { sigma1: p.map(|x| x.sigma1), sigma2: p.map(|x| x.sigma2), tau12: p.map(|x| x.tau12) })
+                .map(|p| PlyStressReport {
+                    sigma1: p.map(|x| x.sigma1),
+                    sigma2: p.map(|x| x.sigma2),
+                    tau12: p.map(|x| x.tau12),
+                })
                 .collect()
         })
         .collect();
@@ -213,44 +220,90 @@ pub struct SolveReport {
 }
 
 /// Fields reported as peaks in the summary.
-const PEAK_FIELDS: [&str; 13] = ["u", "v", "w", "eps_phi", "eps_xi", "gamma_phixi", "k_phi", "k_xi", "n_phi", "n_xi", "n_phixi", "m_phi", "m_xi"];
+const PEAK_FIELDS: [&str; 13] = [
+    "u",
+    "v",
+    "w",
+    "eps_phi",
+    "eps_xi",
+    "gamma_phixi",
+    "k_phi",
+    "k_xi",
+    "n_phi",
+    "n_xi",
+    "n_phixi",
+    "m_phi",
+    "m_xi",
+];
 
 impl SolveReport {
-    pub fn new(system: &System, units: Units, pressure: f64, sol: &Solution, detail: Detail) -> Self {
+    pub fn new(
+        system: &System,
+        units: Units,
+        pressure: f64,
+        sol: &Solution,
+        detail: Detail,
+    ) -> Self {
         let mesh = &system.mesh;
         let n_phi = mesh.grid.n_phi;
         let nq = QUANTITIES.len();
         let axisymmetric = sol.fields.harmonics.keys().all(|&n| n == 0);
         // Values on the stations we scan for peaks: one profile when axisymmetric.
         let (stations, grid): (Vec<f64>, Vec<f64>) = if axisymmetric {
-            (vec![0.0], (0..nq * n_phi).map(|k| sol.fields.value_at(k, 0.0)).collect())
+            (
+                vec![0.0],
+                (0..nq * n_phi)
+                    .map(|k| sol.fields.value_at(k, 0.0))
+                    .collect(),
+            )
         } else {
-            ((0..mesh.grid.n_xi).map(|j| mesh.circ.xi(j)).collect(), sol.grid_fields())
+            (
+                (0..mesh.grid.n_xi).map(|j| mesh.circ.xi(j)).collect(),
+                sol.grid_fields(),
+            )
         };
         let at = |j: usize, k: usize, i: usize| grid[j * nq * n_phi + k * n_phi + i];
         let mut peaks = BTreeMap::new();
         for name in PEAK_FIELDS {
-            let k = QUANTITIES.iter().position(|q| *q == name).expect("peak field is a quantity");
-            let mut best = Peak { value: 0.0, s: 0.0, xi_deg: 0.0 };
+            let k = QUANTITIES
+                .iter()
+                .position(|q| *q == name)
+                .expect("peak field is a quantity");
+            let mut best = Peak {
+                value: 0.0,
+                s: 0.0,
+                xi_deg: 0.0,
+            };
             for (j, xi) in stations.iter().enumerate() {
                 for i in 0..n_phi {
                     let v = at(j, k, i);
                     if v.abs() > best.value.abs() {
-                        best = Peak { value: v, s: mesh.nodes[i].s, xi_deg: xi.to_degrees() };
+                        best = Peak {
+                            value: v,
+                            s: mesh.nodes[i].s,
+                            xi_deg: xi.to_degrees(),
+                        };
                     }
                 }
             }
             peaks.insert(name.to_string(), best);
         }
         // Peak ply stresses (material axes) along the meridian at xi = 0.
-        for (k, name) in ["ply_sigma1", "ply_sigma2", "ply_tau12"].into_iter().enumerate() {
+        for (k, name) in ["ply_sigma1", "ply_sigma2", "ply_tau12"]
+            .into_iter()
+            .enumerate()
+        {
             let mut best: Option<Peak> = None;
             for i in 0..n_phi {
                 for ply in sol.ply_stresses(mesh, i, 0.0) {
                     for st in ply {
                         let v = [st.sigma1, st.sigma2, st.tau12][k];
                         if best.is_none_or(|b| v.abs() > b.value.abs()) {
-                            best = Some(Peak { value: v, s: mesh.nodes[i].s, xi_deg: 0.0 });
+                            best = Some(Peak {
+                                value: v,
+                                s: mesh.nodes[i].s,
+                                xi_deg: 0.0,
+                            });
                         }
                     }
                 }
@@ -263,13 +316,16 @@ impl SolveReport {
             names
                 .iter()
                 .map(|n| QUANTITIES.iter().position(|q| q == n).expect("quantity"))
-                .flat_map(|k| (0..stations.len()).flat_map(move |j| (0..n_phi).map(move |i| (j, k, i))))
+                .flat_map(|k| {
+                    (0..stations.len()).flat_map(move |j| (0..n_phi).map(move |i| (j, k, i)))
+                })
                 .map(|(j, k, i)| at(j, k, i).abs())
                 .fold(0.0, f64::max)
         };
         let max_strain = max_over(&["eps_phi", "eps_xi", "gamma_phixi"]);
         let max_rotation_deg = max_over(&["rotation"]).to_degrees();
-        let small_strain = max_strain <= SMALL_STRAIN_LIMIT && max_rotation_deg <= SMALL_ROTATION_LIMIT_DEG;
+        let small_strain =
+            max_strain <= SMALL_STRAIN_LIMIT && max_rotation_deg <= SMALL_ROTATION_LIMIT_DEG;
         let warning = (!small_strain).then(|| {
             format!(
                 "the answer leaves the small-strain range of the linear theory (largest strain {:.2}% against {:.0}%, largest rotation {:.1} deg against {:.0} deg): \
@@ -283,14 +339,23 @@ impl SolveReport {
         // Crown and width at xi = 0.
         let ur = sol.profile("u_r", 0.0);
         let uz = sol.profile("u_z", 0.0);
-        let crown = (0..n_phi).max_by(|&a, &b| mesh.nodes[a].r.total_cmp(&mesh.nodes[b].r)).unwrap_or(0);
+        let crown = (0..n_phi)
+            .max_by(|&a, &b| mesh.nodes[a].r.total_cmp(&mesh.nodes[b].r))
+            .unwrap_or(0);
         let width = |dz: &dyn Fn(usize) -> f64| {
             let zs: Vec<f64> = (0..n_phi).map(|i| mesh.nodes[i].z + dz(i)).collect();
-            zs.iter().cloned().fold(f64::MIN, f64::max) - zs.iter().cloned().fold(f64::MAX, f64::min)
+            zs.iter().cloned().fold(f64::MIN, f64::max)
+                - zs.iter().cloned().fold(f64::MAX, f64::min)
         };
         let section_width_growth = width(&|i| uz[i]) - width(&|_| 0.0);
         let beads = sol.bead_reactions(mesh, 0.0);
-        let bead = |b: usize, w: Wrench| BeadReport { meridional: beads[b][0], circumferential: beads[b][1], normal: beads[b][2], moment: beads[b][3], resultant: w.into() };
+        let bead = |b: usize, w: Wrench| BeadReport {
+            meridional: beads[b][0],
+            circumferential: beads[b][1],
+            normal: beads[b][2],
+            moment: beads[b][3],
+            resultant: w.into(),
+        };
         let eq = &sol.equilibrium;
         let checks = Checks {
             residual: sol.residual,
@@ -306,7 +371,10 @@ impl SolveReport {
             s: s.clone(),
             r: mesh.nodes.iter().map(|n| n.r).collect(),
             z: mesh.nodes.iter().map(|n| n.z).collect(),
-            fields: QUANTITIES.iter().map(|q| (q.to_string(), sol.profile(q, 0.0))).collect(),
+            fields: QUANTITIES
+                .iter()
+                .map(|q| (q.to_string(), sol.profile(q, 0.0)))
+                .collect(),
             plies: ply_stresses(system, sol, 0.0),
         });
         let full = (detail == Detail::Full).then(|| {
@@ -318,13 +386,27 @@ impl SolveReport {
                 fields: QUANTITIES
                     .iter()
                     .enumerate()
-                    .map(|(k, q)| (q.to_string(), (0..n_xi).map(|j| (0..n_phi).map(|i| g[j * nq * n_phi + k * n_phi + i]).collect()).collect()))
+                    .map(|(k, q)| {
+                        (
+                            q.to_string(),
+                            (0..n_xi)
+                                .map(|j| {
+                                    (0..n_phi)
+                                        .map(|i| g[j * nq * n_phi + k * n_phi + i])
+                                        .collect()
+                                })
+                                .collect(),
+                        )
+                    })
                     .collect(),
             }
         });
         Self {
             units: units.into(),
-            grid: GridReport { n_phi, n_xi: mesh.grid.n_xi },
+            grid: GridReport {
+                n_phi,
+                n_xi: mesh.grid.n_xi,
+            },
             route: system.route.into(),
             pressure,
             summary: Summary {
@@ -335,7 +417,14 @@ impl SolveReport {
                 end_bead: bead(1, eq.end_bead),
             },
             checks,
-            validity: Validity { small_strain, max_strain, max_rotation_deg, strain_limit: SMALL_STRAIN_LIMIT, rotation_limit_deg: SMALL_ROTATION_LIMIT_DEG, warning },
+            validity: Validity {
+                small_strain,
+                max_strain,
+                max_rotation_deg,
+                strain_limit: SMALL_STRAIN_LIMIT,
+                rotation_limit_deg: SMALL_ROTATION_LIMIT_DEG,
+                warning,
+            },
             profile,
             full,
         }
@@ -343,7 +432,8 @@ impl SolveReport {
 }
 
 /// Axis systems of the loaded-tire answer (ISO 8855 / TYDEX), as text for clients.
-pub const AXES: &str = "ISO 8855 / TYDEX, zero camber and slip: x forward along the road in the wheel plane, \
+pub const AXES: &str =
+    "ISO 8855 / TYDEX, zero camber and slip: x forward along the road in the wheel plane, \
 y to the left along the spin axis (toward the start bead), z up along the road normal. \
 wheel_centre (TYDEX C): the force and moment the tire exerts on the wheel, about the wheel centre. \
 contact_point (TYDEX W): the force and moment the road exerts on the tire, about the contact point \
@@ -443,11 +533,17 @@ fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     if pts.len() < 3 {
         return pts;
     }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
     let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
     for pass in 0..2 {
         let start = h.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for &p in iter {
             while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 0.0 {
                 h.pop();
@@ -463,7 +559,12 @@ fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
 }
 
 impl AxleReport {
-    pub fn new(rc: &crate::core::contact::RoadContact, c: &crate::core::contact::Contact, units: Units, detail: Detail) -> Self {
+    pub fn new(
+        rc: &crate::core::contact::RoadContact,
+        c: &crate::core::contact::Contact,
+        units: Units,
+        detail: Detail,
+    ) -> Self {
         let mesh = &rc.system.mesh;
         let axle = rc.axle_wrench(c);
         // Road force on the tire and its moment about the contact point (x = loaded radius).
@@ -501,11 +602,18 @@ impl AxleReport {
             hi_y = hi_y.max(y + hy);
         }
         let contact_force = -f_road[0];
-        let force_balance_error = ((axle.force[0] - f_road[0]).powi(2) + axle.force[1].powi(2) + axle.force[2].powi(2)).sqrt() / contact_force.max(f64::MIN_POSITIVE);
+        let force_balance_error =
+            ((axle.force[0] - f_road[0]).powi(2) + axle.force[1].powi(2) + axle.force[2].powi(2))
+                .sqrt()
+                / contact_force.max(f64::MIN_POSITIVE);
         let min_contact_force = c.forces.iter().cloned().fold(0.0, f64::min);
         let max_penetration = c.gaps.iter().cloned().fold(0.0, f64::min).abs();
         let inc = &c.increment;
-        let passed = inc.residual <= RESIDUAL_TOLERANCE && inc.equilibrium.error <= EQUILIBRIUM_TOLERANCE && force_balance_error <= EQUILIBRIUM_TOLERANCE && min_contact_force >= 0.0 && max_penetration <= 1e-9 * rc.free_radius;
+        let passed = inc.residual <= RESIDUAL_TOLERANCE
+            && inc.equilibrium.error <= EQUILIBRIUM_TOLERANCE
+            && force_balance_error <= EQUILIBRIUM_TOLERANCE
+            && min_contact_force >= 0.0
+            && max_penetration <= 1e-9 * rc.free_radius;
         let mean_pressure = contact_force / area.max(f64::MIN_POSITIVE);
         let ratio = mean_pressure / rc.pressure;
         let statement = format!(
@@ -530,7 +638,10 @@ impl AxleReport {
                     .map(|q| {
                         let a = rc.inflation.profile(q, 0.0);
                         let b = inc.profile(q, 0.0);
-                        (q.to_string(), a.iter().zip(&b).map(|(x, y)| x + y).collect())
+                        (
+                            q.to_string(),
+                            a.iter().zip(&b).map(|(x, y)| x + y).collect(),
+                        )
                     })
                     .collect(),
                 // Ply stresses of the loaded state need the summed fields; they are
@@ -540,7 +651,10 @@ impl AxleReport {
         });
         Self {
             units: units.into(),
-            grid: GridReport { n_phi: mesh.grid.n_phi, n_xi: mesh.grid.n_xi },
+            grid: GridReport {
+                n_phi: mesh.grid.n_phi,
+                n_xi: mesh.grid.n_xi,
+            },
             route: rc.system.route.into(),
             pressure: rc.pressure,
             axes: AXES.to_string(),
@@ -549,8 +663,14 @@ impl AxleReport {
             loaded_radius: c.loaded_radius,
             free_radius: rc.free_radius,
             vertical_stiffness: c.stiffness,
-            wheel_centre: IsoWrench { force: iso(axle.force), moment: iso(axle.moment) },
-            contact_point: IsoWrench { force: iso(f_road), moment: iso(m_road) },
+            wheel_centre: IsoWrench {
+                force: iso(axle.force),
+                moment: iso(axle.moment),
+            },
+            contact_point: IsoWrench {
+                force: iso(f_road),
+                moment: iso(m_road),
+            },
             patch: PatchReport {
                 nodes: points.len(),
                 area,
@@ -561,8 +681,18 @@ impl AxleReport {
                 peak_pressure: peak,
                 pressure: points,
             },
-            checks: AxleChecks { residual: inc.residual, equilibrium_error: inc.equilibrium.error, force_balance_error, min_contact_force, max_penetration, passed },
-            validity: LoadedValidity { contact_to_inflation_pressure: ratio, statement },
+            checks: AxleChecks {
+                residual: inc.residual,
+                equilibrium_error: inc.equilibrium.error,
+                force_balance_error,
+                min_contact_force,
+                max_penetration,
+                passed,
+            },
+            validity: LoadedValidity {
+                contact_to_inflation_pressure: ratio,
+                statement,
+            },
             profile,
         }
     }

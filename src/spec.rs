@@ -14,7 +14,9 @@ use crate::core::error::CoreError;
 use crate::core::geometry::meridian::{Meridian, SegmentInput, Turn};
 use crate::core::grid::{Grid, PAPER_GRID};
 use crate::core::laminate::{CordRubber, Lamina, Laminate, LaminateMap, PlyInput, PlyMaterial};
-use crate::core::tire::{EdgeLoad, End, EndSupport, Loads, PatchLoad, PointLoad, Spin, Supports, Tire, Units};
+use crate::core::tire::{
+    EdgeLoad, End, EndSupport, Loads, PatchLoad, PointLoad, Spin, Supports, Tire, Units,
+};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use utoipa::ToSchema;
@@ -294,7 +296,10 @@ pub fn parse_json<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Par
         let inner = e.into_inner();
         // serde_json appends " at line L column C"; the path says where already, but
         // the position helps in a long document, so keep it.
-        ParseError { path: if path.is_empty() { ".".into() } else { path }, message: inner.to_string() }
+        ParseError {
+            path: if path.is_empty() { ".".into() } else { path },
+            message: inner.to_string(),
+        }
     })
 }
 
@@ -305,7 +310,12 @@ fn end_support(e: &EndSupportSpec) -> EndSupport {
         EndSupportSpec::Preset(PresetSpec::Free) => EndSupport::FREE,
         EndSupportSpec::Each(s) => {
             let f = |x: FixitySpec| x == FixitySpec::Fixed;
-            EndSupport { u: f(s.u), v: f(s.v), w: f(s.w), rotation: f(s.rotation) }
+            EndSupport {
+                u: f(s.u),
+                v: f(s.v),
+                w: f(s.w),
+                rotation: f(s.rotation),
+            }
         }
     }
 }
@@ -350,7 +360,11 @@ impl TireSpec {
                     .iter()
                     .map(|s| match s {
                         SegmentSpec::Line { to } => SegmentInput::Line { to: *to },
-                        SegmentSpec::Arc { to, center, direction } => SegmentInput::Arc {
+                        SegmentSpec::Arc {
+                            to,
+                            center,
+                            direction,
+                        } => SegmentInput::Arc {
                             to: *to,
                             center: *center,
                             turn: direction.map(|d| match d {
@@ -367,20 +381,36 @@ impl TireSpec {
         let mut regions = Vec::with_capacity(self.laminate.len());
         for (k, r) in self.laminate.iter().enumerate() {
             let path = format!("laminate[{k}]");
-            let given = [r.abd.is_some(), r.isotropic.is_some(), r.plies.is_some()].iter().filter(|x| **x).count();
+            let given = [r.abd.is_some(), r.isotropic.is_some(), r.plies.is_some()]
+                .iter()
+                .filter(|x| **x)
+                .count();
             if given != 1 {
-                return Err(CoreError::spec(path, format!("give exactly one of abd, isotropic, plies (got {given})")));
+                return Err(CoreError::spec(
+                    path,
+                    format!("give exactly one of abd, isotropic, plies (got {given})"),
+                ));
             }
             let lam = if let Some(abd) = &r.abd {
                 Laminate::from_abd(*abd, &format!("{path}.abd"))?
             } else if let Some(iso) = &r.isotropic {
-                Laminate::isotropic(iso.youngs_modulus, iso.poisson_ratio, iso.thickness, &format!("{path}.isotropic"))?
+                Laminate::isotropic(
+                    iso.youngs_modulus,
+                    iso.poisson_ratio,
+                    iso.thickness,
+                    &format!("{path}.isotropic"),
+                )?
             } else {
                 let plies = r.plies.as_ref().expect("counted above");
                 let mut inputs = Vec::with_capacity(plies.len());
                 for (j, p) in plies.iter().enumerate() {
                     let material = match (&p.lamina, &p.cord_rubber) {
-                        (Some(l), None) => PlyMaterial::Lamina(Lamina { e1: l.e1, e2: l.e2, g12: l.g12, nu12: l.nu12 }),
+                        (Some(l), None) => PlyMaterial::Lamina(Lamina {
+                            e1: l.e1,
+                            e2: l.e2,
+                            g12: l.g12,
+                            nu12: l.nu12,
+                        }),
                         (None, Some(c)) => PlyMaterial::CordRubber(CordRubber {
                             cord_modulus: c.cord_modulus,
                             cord_poisson: c.cord_poisson,
@@ -388,20 +418,39 @@ impl TireSpec {
                             rubber_poisson: c.rubber_poisson,
                             cord_volume_fraction: c.cord_volume_fraction,
                         }),
-                        _ => return Err(CoreError::spec(format!("{path}.plies[{j}]"), "give exactly one of lamina, cord_rubber")),
+                        _ => {
+                            return Err(CoreError::spec(
+                                format!("{path}.plies[{j}]"),
+                                "give exactly one of lamina, cord_rubber",
+                            ))
+                        }
                     };
-                    inputs.push(PlyInput { angle_deg: p.angle_from_meridian_deg, thickness: p.thickness, material });
+                    inputs.push(PlyInput {
+                        angle_deg: p.angle_from_meridian_deg,
+                        thickness: p.thickness,
+                        material,
+                    });
                 }
                 Laminate::plies(&inputs, &format!("{path}.plies"))?
             };
             regions.push((r.from, r.to, lam));
         }
         let laminate = LaminateMap::new(regions, "laminate")?;
-        let supports = Supports { start: end_support(&self.supports.start), end: end_support(&self.supports.end) };
+        let supports = Supports {
+            start: end_support(&self.supports.start),
+            end: end_support(&self.supports.end),
+        };
         let loads = self.loads.to_loads(units);
         loads.validate(meridian.length(), "loads")?;
         self.grid()?;
-        Ok(Tire { name: self.name.clone(), units, meridian, laminate, supports, loads })
+        Ok(Tire {
+            name: self.name.clone(),
+            units,
+            meridian,
+            laminate,
+            supports,
+            loads,
+        })
     }
 }
 
@@ -410,11 +459,23 @@ impl LoadsSpec {
     pub fn to_loads(&self, units: Units) -> Loads {
         Loads {
             pressure: self.pressure,
-            points: self.point.iter().map(|p| PointLoad { s: p.s, xi: p.xi_deg.to_radians(), force: p.force.array() }).collect(),
+            points: self
+                .point
+                .iter()
+                .map(|p| PointLoad {
+                    s: p.s,
+                    xi: p.xi_deg.to_radians(),
+                    force: p.force.array(),
+                })
+                .collect(),
             patches: self
                 .patch
                 .iter()
-                .map(|p| PatchLoad { s: p.s, xi: [p.xi_deg[0].to_radians(), p.xi_deg[1].to_radians()], traction: p.traction.array() })
+                .map(|p| PatchLoad {
+                    s: p.s,
+                    xi: [p.xi_deg[0].to_radians(), p.xi_deg[1].to_radians()],
+                    traction: p.traction.array(),
+                })
                 .collect(),
             edges: self
                 .edge
@@ -428,7 +489,10 @@ impl LoadsSpec {
                     moment: e.moment_per_length,
                 })
                 .collect(),
-            spin: self.spin.as_ref().map(|s| Spin { omega: s.speed_rad_s, areal_mass: units.areal_mass_to_force(s.areal_density) }),
+            spin: self.spin.as_ref().map(|s| Spin {
+                omega: s.speed_rad_s,
+                areal_mass: units.areal_mass_to_force(s.areal_density),
+            }),
         }
     }
 }

@@ -3,7 +3,9 @@
 
 mod common;
 
-use carcass::core::contact::{load_deflection, stiffness_vs_pressure, ContactSetup, Drive, RoadContact};
+use carcass::core::contact::{
+    load_deflection, stiffness_vs_pressure, ContactSetup, Drive, RoadContact,
+};
 use carcass::core::grid::{Grid, Route};
 use carcass::core::progress::Silent;
 use carcass::core::tire::Tire;
@@ -22,7 +24,12 @@ fn symmetric_tire() -> Tire {
 }
 
 fn setup(n_phi: usize, n_xi: usize, max_deflection: f64) -> ContactSetup {
-    ContactSetup { grid: Grid::new(n_phi, n_xi, "g").unwrap(), route: Route::Fourier, tread_offset: 0.0, max_deflection }
+    ContactSetup {
+        grid: Grid::new(n_phi, n_xi, "g").unwrap(),
+        route: Route::Fourier,
+        tread_offset: 0.0,
+        max_deflection,
+    }
 }
 
 fn build(tire: &Tire, n_phi: usize, n_xi: usize, p: f64, max_deflection: f64) -> RoadContact {
@@ -135,7 +142,14 @@ fn patch_is_symmetric_about_the_crown() {
 /// same stiffness at every pressure.
 #[test]
 fn vertical_stiffness_rises_with_pressure() {
-    let curve = stiffness_vs_pressure(&brewer(), &setup(31, 90, 1.5), &[50.0, 95.0, 150.0], 2000.0, &mut Silent).unwrap();
+    let curve = stiffness_vs_pressure(
+        &brewer(),
+        &setup(31, 90, 1.5),
+        &[50.0, 95.0, 150.0],
+        2000.0,
+        &mut Silent,
+    )
+    .unwrap();
     for w in curve.windows(2) {
         assert!(w[1].1 > w[0].1 * 1.05, "stiffness {:?}", curve);
         assert!(w[1].2 < w[0].2, "deflection {:?}", curve);

@@ -6,7 +6,14 @@ use carcass::spec::TireSpec;
 use serde_json::{json, Value};
 
 fn brewer() -> Value {
-    serde_json::from_slice(&std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/brewer-32x8.8.json")).unwrap()).unwrap()
+    serde_json::from_slice(
+        &std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/cases/brewer-32x8.8.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap()
 }
 
 /// The error for `doc`, as "path: message", from parsing or from validation.
@@ -36,9 +43,21 @@ fn the_case_itself_is_valid() {
 #[test]
 fn each_bad_input_names_its_field() {
     let cases: Vec<(Value, &str, &str)> = vec![
-        (with(|d| d["colour"] = json!("red")), "colour", "unknown field `colour`"),
-        (with(|d| d["units"] = json!("furlongs")), "units", "unknown variant"),
-        (with(|d| d["laminate"][0]["abd"][3][4] = json!(30.0)), "laminate[0].abd[4][3]", "must be symmetric"),
+        (
+            with(|d| d["colour"] = json!("red")),
+            "colour",
+            "unknown field `colour`",
+        ),
+        (
+            with(|d| d["units"] = json!("furlongs")),
+            "units",
+            "unknown variant",
+        ),
+        (
+            with(|d| d["laminate"][0]["abd"][3][4] = json!(30.0)),
+            "laminate[0].abd[4][3]",
+            "must be symmetric",
+        ),
         (
             with(|d| {
                 d["laminate"][0]["abd"][3][4] = json!(30.0);
@@ -48,40 +67,103 @@ fn each_bad_input_names_its_field() {
             "positive definite",
         ),
         (
-            with(|d| d["laminate"][0] = json!({"from": 0, "to": 1, "isotropic": {"youngs_modulus": 1e7, "poisson_ratio": 0.3, "thickness": -0.1}})),
+            with(
+                |d| d["laminate"][0] = json!({"from": 0, "to": 1, "isotropic": {"youngs_modulus": 1e7, "poisson_ratio": 0.3, "thickness": -0.1}}),
+            ),
             "laminate[0].isotropic.thickness",
             "must be positive",
         ),
         (
-            with(|d| d["laminate"][0] = json!({"from": 0, "to": 1, "plies": [{"angle_from_meridian_deg": 30, "thickness": 0.1, "cord_rubber": {"cord_modulus": 4e5, "cord_poisson": 0.3, "rubber_modulus": 800, "rubber_poisson": 0.49, "cord_volume_fraction": 1.2}}]})),
+            with(
+                |d| d["laminate"][0] = json!({"from": 0, "to": 1, "plies": [{"angle_from_meridian_deg": 30, "thickness": 0.1, "cord_rubber": {"cord_modulus": 4e5, "cord_poisson": 0.3, "rubber_modulus": 800, "rubber_poisson": 0.49, "cord_volume_fraction": 1.2}}]}),
+            ),
             "laminate[0].plies[0].cord_rubber.cord_volume_fraction",
             "between 0 and 1",
         ),
-        (with(|d| d["laminate"][0]["to"] = json!(0.5)), "laminate[0].to", "must end at 1"),
-        (with(|d| d["laminate"][0]["abd"][0][0] = json!(f64::MAX)), "laminate[0].abd", ""),
-        (with(|d| d["meridian"]["chain"]["segments"][1]["arc"]["center"] = json!([4.0, 0.5])), "meridian.chain.segments[1]", ""),
         (
-            with(|d| d["meridian"]["chain"]["segments"] = json!([{"line": {"to": [12.0, -3.0]}}, {"line": {"to": [12.0, 3.0]}}])),
+            with(|d| d["laminate"][0]["to"] = json!(0.5)),
+            "laminate[0].to",
+            "must end at 1",
+        ),
+        (
+            with(|d| d["laminate"][0]["abd"][0][0] = json!(f64::MAX)),
+            "laminate[0].abd",
+            "",
+        ),
+        (
+            with(|d| d["meridian"]["chain"]["segments"][1]["arc"]["center"] = json!([4.0, 0.5])),
+            "meridian.chain.segments[1]",
+            "",
+        ),
+        (
+            with(|d| {
+                d["meridian"]["chain"]["segments"] =
+                    json!([{"line": {"to": [12.0, -3.0]}}, {"line": {"to": [12.0, 3.0]}}])
+            }),
             "meridian.chain.segments[1]",
             "kink",
         ),
-        (with(|d| d["meridian"]["chain"]["start"] = json!([-1.0, -3.5])), "meridian.chain.start", "off its axis"),
         (
-            with(|d| d["meridian"] = json!({"chain": {"start": [2.0, -3.0], "segments": [{"arc": {"center": [2.0, 0.0], "to": [2.0, 3.0], "direction": "cw"}}]}})),
+            with(|d| d["meridian"]["chain"]["start"] = json!([-1.0, -3.5])),
+            "meridian.chain.start",
+            "off its axis",
+        ),
+        (
+            with(
+                |d| d["meridian"] = json!({"chain": {"start": [2.0, -3.0], "segments": [{"arc": {"center": [2.0, 0.0], "to": [2.0, 3.0], "direction": "cw"}}]}}),
+            ),
             "meridian.chain.segments[0]",
             "axis",
         ),
-        (with(|d| d["meridian"] = json!({"spline": {"points": [[9.0, -3.0], [9.0, -3.0], [14.0, 0.0]]}})), "meridian.spline.points[1]", "repeats"),
-        (with(|d| d["supports"]["start"] = json!("glued")), "supports.start", "did not match"),
-        (with(|d| d["loads"]["pressure"] = json!("high")), "loads.pressure", "invalid type"),
-        (with(|d| d["loads"]["point"] = json!([{"s": 99.0, "xi_deg": 0, "force": {"normal": 1}}])), "loads.point[0].s", "on the meridian"),
-        (with(|d| d["loads"]["patch"] = json!([{"s": [3.0, 2.0], "xi_deg": [0, 10], "traction": {}}])), "loads.patch[0].s", "interval"),
-        (with(|d| d["grid"] = json!({"n_phi": 3, "n_xi": 180})), "grid.n_phi", "at least"),
-        (with(|d| d["grid"] = json!({"n_phi": 61})), "grid", "missing field `n_xi`"),
+        (
+            with(|d| {
+                d["meridian"] =
+                    json!({"spline": {"points": [[9.0, -3.0], [9.0, -3.0], [14.0, 0.0]]}})
+            }),
+            "meridian.spline.points[1]",
+            "repeats",
+        ),
+        (
+            with(|d| d["supports"]["start"] = json!("glued")),
+            "supports.start",
+            "did not match",
+        ),
+        (
+            with(|d| d["loads"]["pressure"] = json!("high")),
+            "loads.pressure",
+            "invalid type",
+        ),
+        (
+            with(|d| {
+                d["loads"]["point"] = json!([{"s": 99.0, "xi_deg": 0, "force": {"normal": 1}}])
+            }),
+            "loads.point[0].s",
+            "on the meridian",
+        ),
+        (
+            with(|d| {
+                d["loads"]["patch"] = json!([{"s": [3.0, 2.0], "xi_deg": [0, 10], "traction": {}}])
+            }),
+            "loads.patch[0].s",
+            "interval",
+        ),
+        (
+            with(|d| d["grid"] = json!({"n_phi": 3, "n_xi": 180})),
+            "grid.n_phi",
+            "at least",
+        ),
+        (
+            with(|d| d["grid"] = json!({"n_phi": 61})),
+            "grid",
+            "missing field `n_xi`",
+        ),
     ];
     for (doc, field, words) in cases {
         let err = error_of(&doc);
-        assert!(err.starts_with(field), "expected the error to name {field:?}, got {err:?}");
+        assert!(
+            err.starts_with(field),
+            "expected the error to name {field:?}, got {err:?}"
+        );
         assert!(err.contains(words), "expected {words:?} in {err:?}");
     }
 }
@@ -90,7 +172,9 @@ fn each_bad_input_names_its_field() {
 /// refused by the parser with its path.
 #[test]
 fn an_overflowing_number_is_refused_with_its_path() {
-    let text = serde_json::to_string(&brewer()).unwrap().replace("\"pressure\":95.0", "\"pressure\":1e400");
+    let text = serde_json::to_string(&brewer())
+        .unwrap()
+        .replace("\"pressure\":95.0", "\"pressure\":1e400");
     assert!(text.contains("1e400"));
     let err = TireSpec::from_json(text.as_bytes()).unwrap_err();
     assert_eq!(err.path, "loads.pressure");
@@ -101,10 +185,19 @@ fn an_overflowing_number_is_refused_with_its_path() {
 #[test]
 fn a_grid_beyond_the_budget_is_refused() {
     let grid = Grid::new(2001, 7200, "grid").unwrap();
-    let err = grid.check_budget(Route::Direct, 2 << 30).unwrap_err().to_string();
-    assert!(err.starts_with("grid:") && err.contains("over the budget"), "{err}");
+    let err = grid
+        .check_budget(Route::Direct, 2 << 30)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("grid:") && err.contains("over the budget"),
+        "{err}"
+    );
     assert!(grid.check_budget(Route::Fourier, 2 << 30).is_err());
-    Grid::new(61, 180, "grid").unwrap().check_budget(Route::Fourier, 2 << 30).unwrap();
+    Grid::new(61, 180, "grid")
+        .unwrap()
+        .check_budget(Route::Fourier, 2 << 30)
+        .unwrap();
 }
 
 /// The same spec, whatever its formatting and key order, has the same content id;
@@ -116,6 +209,9 @@ fn content_id_is_stable() {
     let b = TireSpec::from_json(serde_json::to_string_pretty(&doc).unwrap().as_bytes()).unwrap();
     assert_eq!(a.id(), b.id());
     assert_eq!(a.id().len(), 32);
-    let c = TireSpec::from_json(&serde_json::to_vec(&with(|d| d["loads"]["pressure"] = json!(96.0))).unwrap()).unwrap();
+    let c = TireSpec::from_json(
+        &serde_json::to_vec(&with(|d| d["loads"]["pressure"] = json!(96.0))).unwrap(),
+    )
+    .unwrap();
     assert_ne!(a.id(), c.id());
 }

@@ -8,8 +8,8 @@ use carcass::core::geometry::meridian::{Meridian, SegmentInput, Turn};
 use carcass::core::grid::{Grid, Route};
 use carcass::core::progress::Silent;
 use carcass::core::shell::{Mesh, Operator};
-use carcass::core::solve::{rigid, System};
 use carcass::core::solution::Solution;
+use carcass::core::solve::{rigid, System};
 use carcass::core::tire::{EdgeLoad, End, PatchLoad, PointLoad, Spin};
 use carcass::core::CoreError;
 use common::*;
@@ -24,32 +24,54 @@ fn gauss_codazzi_on_every_meridian_kind() {
     let chain = Meridian::chain(
         [7.0, -4.0],
         &[
-            SegmentInput::Line { to: [9.0, -3.0 - 0.0] },
-            SegmentInput::Arc { to: [12.0, 0.0], center: [9.0, 0.0], turn: Some(Turn::CounterClockwise) },
-            SegmentInput::Arc { to: [10.0, 2.0], center: [10.0, 0.0], turn: None },
+            SegmentInput::Line {
+                to: [9.0, -3.0 - 0.0],
+            },
+            SegmentInput::Arc {
+                to: [12.0, 0.0],
+                center: [9.0, 0.0],
+                turn: Some(Turn::CounterClockwise),
+            },
+            SegmentInput::Arc {
+                to: [10.0, 2.0],
+                center: [10.0, 0.0],
+                turn: None,
+            },
             SegmentInput::Line { to: [8.0, 2.0] },
         ],
         "m",
     );
     // The cone meets the first arc at an angle, which must be refused as a kink...
-    assert!(matches!(chain, Err(CoreError::InvalidSpec { ref field, .. }) if field == "m.segments[1]"));
+    assert!(
+        matches!(chain, Err(CoreError::InvalidSpec { ref field, .. }) if field == "m.segments[1]")
+    );
     // ...and the same chain with a tangent first segment is accepted.
     let chain = Meridian::chain(
         [7.0, -3.0],
         &[
             SegmentInput::Line { to: [9.0, -3.0] },
-            SegmentInput::Arc { to: [12.0, 0.0], center: [9.0, 0.0], turn: Some(Turn::CounterClockwise) },
-            SegmentInput::Arc { to: [10.0, 2.0], center: [10.0, 0.0], turn: None },
+            SegmentInput::Arc {
+                to: [12.0, 0.0],
+                center: [9.0, 0.0],
+                turn: Some(Turn::CounterClockwise),
+            },
+            SegmentInput::Arc {
+                to: [10.0, 2.0],
+                center: [10.0, 0.0],
+                turn: None,
+            },
             SegmentInput::Line { to: [8.0, 2.0] },
         ],
         "m",
     )
     .unwrap();
     let cone = Meridian::chain([6.0, -2.0], &[SegmentInput::Line { to: [9.0, 2.0] }], "m").unwrap();
-    let pts: Vec<[f64; 2]> = (0..=12).map(|k| {
-        let a = -1.9 + 3.8 * k as f64 / 12.0;
-        [11.0 + 3.0 * a.cos(), 3.5 * a.sin()]
-    }).collect();
+    let pts: Vec<[f64; 2]> = (0..=12)
+        .map(|k| {
+            let a = -1.9 + 3.8 * k as f64 / 12.0;
+            [11.0 + 3.0 * a.cos(), 3.5 * a.sin()]
+        })
+        .collect();
     let spline = Meridian::spline(&pts, "m").unwrap();
     for m in [&chain, &spline, &cone] {
         let h = 1e-4;
@@ -61,9 +83,13 @@ fn gauss_codazzi_on_every_meridian_kind() {
             if (b.kappa1 - a.kappa1).abs() > 1e-9 {
                 continue;
             }
-            let codazzi = (b.r * b.kappa2() - a.r * a.kappa2()) / (2.0 * h) - p.kappa1 * (b.r - a.r) / (2.0 * h);
+            let codazzi = (b.r * b.kappa2() - a.r * a.kappa2()) / (2.0 * h)
+                - p.kappa1 * (b.r - a.r) / (2.0 * h);
             let gauss = (b.r - 2.0 * p.r + a.r) / (h * h) + p.r * p.kappa1 * p.kappa2();
-            assert!(codazzi.abs() < 1e-6, "Codazzi residual {codazzi:e} at s = {s}");
+            assert!(
+                codazzi.abs() < 1e-6,
+                "Codazzi residual {codazzi:e} at s = {s}"
+            );
             assert!(gauss.abs() < 1e-4, "Gauss residual {gauss:e} at s = {s}");
             // The tangent is the derivative of the position.
             let dr = (b.r - a.r) / (2.0 * h);
@@ -90,7 +116,10 @@ fn rigid_motions_are_strain_free_on_the_grid() {
         for (v, name, _) in rigid::basis(&mesh, n) {
             let kv = max_abs(k.mul_vec(&v).iter().map(|x| x.norm()));
             let bound = 1e-12 * k.max_abs() * max_abs(v.iter().map(|x| x.norm()));
-            assert!(kv <= bound, "harmonic {n}, {name}: |K rho| = {kv:e} > {bound:e}");
+            assert!(
+                kv <= bound,
+                "harmonic {n}, {name}: |K rho| = {kv:e} > {bound:e}"
+            );
         }
     }
 }
@@ -127,14 +156,27 @@ fn sphere_under_internal_pressure_timoshenko_sec_105() {
             let n_phi = sol.profile("n_phi", 0.0)[n / 2];
             let n_xi = sol.profile("n_xi", 0.0)[n / 2];
             let exact_n = sphere_membrane_n(p, r);
-            assert!((n_phi / exact_n - 1.0).abs() < 1e-4 && (n_xi / exact_n - 1.0).abs() < 1e-4, "N = {n_phi}, {n_xi} vs {exact_n}");
+            assert!(
+                (n_phi / exact_n - 1.0).abs() < 1e-4 && (n_xi / exact_n - 1.0).abs() < 1e-4,
+                "N = {n_phi}, {n_xi} vs {exact_n}"
+            );
         }
     }
-    assert!(errors[0] / errors[1] > 3.5, "second-order convergence: errors {errors:?}");
+    assert!(
+        errors[0] / errors[1] > 3.5,
+        "second-order convergence: errors {errors:?}"
+    );
 }
 
 fn cylinder() -> (ClampedCylinder, carcass::core::tire::Tire) {
-    let c = ClampedCylinder { p: 100.0, radius: 10.0, e: 1e7, nu: 0.3, t: 0.1, length: 12.5 };
+    let c = ClampedCylinder {
+        p: 100.0,
+        radius: 10.0,
+        e: 1e7,
+        nu: 0.3,
+        t: 0.1,
+        length: 12.5,
+    };
     let json = format!(
         r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[10,0],"segments":[{{"line":{{"to":[10,{l}]}}}}]}}}},
         "laminate":{lam},"supports":{{"start":"clamped","end":{{"u":"free","v":"fixed","w":"fixed","rotation":"fixed"}}}},
@@ -162,13 +204,24 @@ fn clamped_cylinder_edge_bending_timoshenko_sec_114() {
     assert!(err < 0.01, "w error {err:e} of w_p");
     let bead = sol.bead_reactions(&system.mesh, 0.0)[0];
     let m0 = bead[3];
-    assert!((m0 / c.edge_moment() - 1.0).abs() < 0.01, "edge moment {m0} vs {}", c.edge_moment());
+    assert!(
+        (m0 / c.edge_moment() - 1.0).abs() < 0.01,
+        "edge moment {m0} vs {}",
+        c.edge_moment()
+    );
     let q0 = bead[2].abs();
-    assert!((q0 / c.edge_shear() - 1.0).abs() < 0.01, "edge shear {q0} vs {}", c.edge_shear());
+    assert!(
+        (q0 / c.edge_shear() - 1.0).abs() < 0.01,
+        "edge shear {q0} vs {}",
+        c.edge_shear()
+    );
     // The nodal moment resultant at the edge agrees with the reaction (sign: the
     // support's moment on the shell balances the shell's own).
     let m_node = sol.profile("m_phi", 0.0)[0];
-    assert!((m_node + m0).abs() < 1e-6 * m0.abs(), "nodal {m_node} vs reaction {m0}");
+    assert!(
+        (m_node + m0).abs() < 1e-6 * m0.abs(),
+        "nodal {m_node} vs reaction {m0}"
+    );
 }
 
 /// Grid convergence at the scheme's order (physics brief, ladder step 4): on the
@@ -182,7 +235,14 @@ fn grid_convergence_is_second_order() {
     for n in [101, 201, 401] {
         let (system, sol) = solve(&tire, n, 8, Route::Fourier);
         let w = sol.profile("w", 0.0);
-        w_err.push(max_abs(system.mesh.nodes.iter().zip(&w).map(|(nd, w)| w - c.w(nd.z))));
+        w_err.push(max_abs(
+            system
+                .mesh
+                .nodes
+                .iter()
+                .zip(&w)
+                .map(|(nd, w)| w - c.w(nd.z)),
+        ));
         m_err.push((sol.bead_reactions(&system.mesh, 0.0)[0][3] - c.edge_moment()).abs());
     }
     for e in [&w_err, &m_err] {
@@ -213,17 +273,45 @@ fn loaded_torus(start: &str, end: &str) -> carcass::core::tire::Tire {
 #[test]
 fn both_routes_agree() {
     let mut tire = loaded_torus("\"clamped\"", "\"hinged\"");
-    tire.loads.points.push(PointLoad { s: 4.0, xi: 0.4, force: [15.0, -20.0, -120.0] });
-    tire.loads.points.push(PointLoad { s: 9.5, xi: 3.0, force: [0.0, 35.0, 60.0] });
-    tire.loads.patches.push(PatchLoad { s: [2.0, 6.0], xi: [5.5, 6.9], traction: [3.0, 1.0, -40.0] });
-    tire.loads.edges.push(EdgeLoad { end: End::End, force: [5.0, 2.0, 1.0], moment: 3.0 });
-    tire.loads.spin = Some(Spin { omega: 50.0, areal_mass: 1e-4 });
+    tire.loads.points.push(PointLoad {
+        s: 4.0,
+        xi: 0.4,
+        force: [15.0, -20.0, -120.0],
+    });
+    tire.loads.points.push(PointLoad {
+        s: 9.5,
+        xi: 3.0,
+        force: [0.0, 35.0, 60.0],
+    });
+    tire.loads.patches.push(PatchLoad {
+        s: [2.0, 6.0],
+        xi: [5.5, 6.9],
+        traction: [3.0, 1.0, -40.0],
+    });
+    tire.loads.edges.push(EdgeLoad {
+        end: End::End,
+        force: [5.0, 2.0, 1.0],
+        moment: 3.0,
+    });
+    tire.loads.spin = Some(Spin {
+        omega: 50.0,
+        areal_mass: 1e-4,
+    });
     let (_, a) = solve(&tire, 25, 16, Route::Fourier);
     let (_, b) = solve(&tire, 25, 16, Route::Direct);
     let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
-    let diff = ga.iter().zip(&gb).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let diff = ga
+        .iter()
+        .zip(&gb)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!(diff <= 1e-8 * norm, "routes differ by {:e} relative", diff / norm);
+    assert!(
+        diff <= 1e-8 * norm,
+        "routes differ by {:e} relative",
+        diff / norm
+    );
     // The applied load has every resultant component: the check is not vacuous.
     let f = a.equilibrium.applied.force;
     assert!(f.iter().all(|x| x.abs() > 1.0), "applied force {f:?}");
@@ -239,25 +327,61 @@ fn free_shell_solves_balanced_loads_and_refuses_unbalanced() {
     tire.loads.pressure = 0.0;
     let s = 7.0;
     let pi = std::f64::consts::PI;
-    for (xi, f) in [(0.5 * pi, -50.0), (1.5 * pi, -50.0), (0.0, 50.0), (pi, 50.0)] {
-        tire.loads.points.push(PointLoad { s, xi, force: [0.0, 0.0, f] });
+    for (xi, f) in [
+        (0.5 * pi, -50.0),
+        (1.5 * pi, -50.0),
+        (0.0, 50.0),
+        (pi, 50.0),
+    ] {
+        tire.loads.points.push(PointLoad {
+            s,
+            xi,
+            force: [0.0, 0.0, f],
+        });
     }
     let (sa, a) = solve(&tire, 21, 12, Route::Fourier);
-    assert_eq!(sa.free_modes.len(), 4, "both beads free leave all four rigid motions of harmonics 0 and 1");
+    assert_eq!(
+        sa.free_modes.len(),
+        4,
+        "both beads free leave all four rigid motions of harmonics 0 and 1"
+    );
     let (_, b) = solve(&tire, 21, 12, Route::Direct);
     let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
-    let diff = ga.iter().zip(&gb).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let diff = ga
+        .iter()
+        .zip(&gb)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!(norm > 0.0 && diff <= 1e-8 * norm, "routes differ by {:e}", diff / norm);
+    assert!(
+        norm > 0.0 && diff <= 1e-8 * norm,
+        "routes differ by {:e}",
+        diff / norm
+    );
 
     // Without the last force the load pushes the shell across its axis.
     tire.loads.points.pop();
-    let system = System::build(&tire, Grid::new(21, 12, "g").unwrap(), Route::Fourier, &mut Silent).unwrap();
+    let system = System::build(
+        &tire,
+        Grid::new(21, 12, "g").unwrap(),
+        Route::Fourier,
+        &mut Silent,
+    )
+    .unwrap();
     match Solution::solve(&system, &tire.loads) {
         Err(e @ CoreError::Unrestrained { .. }) => {
-            let CoreError::Unrestrained { motions } = &e else { unreachable!() };
+            let CoreError::Unrestrained { motions } = &e else {
+                unreachable!()
+            };
             // The missing 50-unit normal force has a radial and an axial part.
-            let amount = |name: &str| motions.iter().find(|m| m.motion.contains(name)).map(|m| m.amount).expect("motion is named");
+            let amount = |name: &str| {
+                motions
+                    .iter()
+                    .find(|m| m.motion.contains(name))
+                    .map(|m| m.amount)
+                    .expect("motion is named")
+            };
             let net = amount("across its axis").hypot(amount("along its axis"));
             assert!((net - 50.0).abs() < 1e-6 * 50.0, "net force {net}");
             assert!(e.to_string().contains("across its axis"), "{e}");
@@ -280,12 +404,18 @@ fn brewer_sidewall_moments_are_smooth_and_converge() {
         let m = sol.profile("m_phi", 0.0);
         let d: Vec<f64> = m.windows(2).map(|w| w[1] - w[0]).collect();
         let sign_changes = d.windows(2).filter(|w| w[0] * w[1] < 0.0).count();
-        assert!(sign_changes <= 8, "{sign_changes} sign changes of dM on {n} nodes");
+        assert!(
+            sign_changes <= 8,
+            "{sign_changes} sign changes of dM on {n} nodes"
+        );
         let stride = 1 << k;
         coarse.push((0..61).map(|i| m[i * stride]).collect());
     }
     let change = |a: &[f64], b: &[f64]| max_abs(a.iter().zip(b).map(|(x, y)| x - y));
-    let (c1, c2) = (change(&coarse[0], &coarse[1]), change(&coarse[1], &coarse[2]));
+    let (c1, c2) = (
+        change(&coarse[0], &coarse[1]),
+        change(&coarse[1], &coarse[2]),
+    );
     assert!(c1 / c2 > 3.0, "moment changes {c1:e} then {c2:e}");
 }
 
@@ -298,12 +428,21 @@ fn brewer_on_the_paper_grid_both_routes() {
     let (_, d) = solve(&tire, 61, 180, Route::Direct);
     let (wf, wd) = (f.profile("w", 0.0), d.profile("w", 0.0));
     let diff = max_abs(wf.iter().zip(&wd).map(|(a, b)| a - b));
-    assert!(diff <= 1e-8 * max_abs(wf.iter().copied()), "routes differ by {diff:e}");
+    assert!(
+        diff <= 1e-8 * max_abs(wf.iter().copied()),
+        "routes differ by {diff:e}"
+    );
     // The beads carry the axial pull of the inflated carcass, opposite and equal up
     // to the small net axial load of the (rounded, not exactly symmetric) section.
-    let (s, e) = (f.equilibrium.start_bead.force[2], f.equilibrium.end_bead.force[2]);
+    let (s, e) = (
+        f.equilibrium.start_bead.force[2],
+        f.equilibrium.end_bead.force[2],
+    );
     let net = f.equilibrium.applied.force[2];
-    assert!(s > 1e4 && (s + e + net).abs() < 1e-9 * s, "bead axial forces {s}, {e}, net load {net}");
+    assert!(
+        s > 1e4 && (s + e + net).abs() < 1e-9 * s,
+        "bead axial forces {s}, {e}, net load {net}"
+    );
 }
 
 /// Units: the spin load converts an areal mass density in lbm/in^2 by standard
@@ -326,13 +465,38 @@ fn spin_load_and_si_units() {
             lam = isotropic(c.e * scale_p, c.nu, c.t * scale_l)
         )
     };
-    let (system, sol) = solve(&tire(&spec("inch-pound", 1.0, 1.0, rho_lbm)), 201, 8, Route::Fourier);
+    let (system, sol) = solve(
+        &tire(&spec("inch-pound", 1.0, 1.0, rho_lbm)),
+        201,
+        8,
+        Route::Fourier,
+    );
     let mid = system.mesh.grid.n_phi / 2;
     let reference = ClampedCylinder { p: q, ..c };
     let w = sol.profile("w", 0.0)[mid];
-    assert!((w / reference.w(system.mesh.nodes[mid].z) - 1.0).abs() < 0.01, "w = {w}, reference {}", reference.w(system.mesh.nodes[mid].z));
+    assert!(
+        (w / reference.w(system.mesh.nodes[mid].z) - 1.0).abs() < 0.01,
+        "w = {w}, reference {}",
+        reference.w(system.mesh.nodes[mid].z)
+    );
     // SI: 1 in = 0.0254 m, 1 psi = 6894.757 Pa, 1 lbm/in^2 = 703.0696 kg/m^2.
-    let (_, si) = solve(&tire(&spec("SI", 0.0254, 6_894.757_293_168, rho_lbm * 703.069_579_639)), 201, 8, Route::Fourier);
-    let (e_in, e_si) = (sol.profile("eps_xi", 0.0)[mid], si.profile("eps_xi", 0.0)[mid]);
-    assert!((e_si / e_in - 1.0).abs() < 1e-6, "hoop strain {e_in} (inch-pound) vs {e_si} (SI)");
+    let (_, si) = solve(
+        &tire(&spec(
+            "SI",
+            0.0254,
+            6_894.757_293_168,
+            rho_lbm * 703.069_579_639,
+        )),
+        201,
+        8,
+        Route::Fourier,
+    );
+    let (e_in, e_si) = (
+        sol.profile("eps_xi", 0.0)[mid],
+        si.profile("eps_xi", 0.0)[mid],
+    );
+    assert!(
+        (e_si / e_in - 1.0).abs() < 1e-6,
+        "hoop strain {e_in} (inch-pound) vs {e_si} (SI)"
+    );
 }

@@ -187,8 +187,14 @@ mod tests {
             let lead = (x * x - 1.0) * c.dxi * c.dxi;
             let e1 = 1.0 - d1.im / x;
             let e2 = 1.0 + d2.re / (x * x);
-            assert!((e1 / (lead / 6.0) - 1.0).abs() < 0.05, "D1 at n = {n}: relative error {e1:e}");
-            assert!((e2 / (lead / 12.0) - 1.0).abs() < 0.05, "D2 at n = {n}: relative error {e2:e}");
+            assert!(
+                (e1 / (lead / 6.0) - 1.0).abs() < 0.05,
+                "D1 at n = {n}: relative error {e1:e}"
+            );
+            assert!(
+                (e2 / (lead / 12.0) - 1.0).abs() < 0.05,
+                "D2 at n = {n}: relative error {e2:e}"
+            );
         }
     }
 
@@ -215,7 +221,12 @@ mod tests {
                 for b in 0..3 {
                     // Relative to the symbol's size: s[2][2] reaches (4 / (2 (1 - cos dxi)))^2.
                     let size = s[a][b].norm().max(1.0);
-                    assert!((s[b][a] - s[a][b].conj()).norm() < 1e-13 * size, "s[{b}][{a}] = {}, s[{a}][{b}] = {}", s[b][a], s[a][b]);
+                    assert!(
+                        (s[b][a] - s[a][b].conj()).norm() < 1e-13 * size,
+                        "s[{b}][{a}] = {}, s[{a}][{b}] = {}",
+                        s[b][a],
+                        s[a][b]
+                    );
                 }
             }
         }

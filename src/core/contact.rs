@@ -129,8 +129,18 @@ pub struct Contact {
 impl RoadContact {
     /// Inflates `tire` to `pressure` and prepares contact with a flat road for
     /// deflections up to `max_deflection`.
-    pub fn build(tire: &Tire, pressure: f64, setup: &ContactSetup, progress: &mut dyn Progress) -> Result<Self> {
-        let ContactSetup { grid, route, tread_offset, max_deflection } = *setup;
+    pub fn build(
+        tire: &Tire,
+        pressure: f64,
+        setup: &ContactSetup,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
+        let ContactSetup {
+            grid,
+            route,
+            tread_offset,
+            max_deflection,
+        } = *setup;
         if !(max_deflection.is_finite() && max_deflection > 0.0) {
             return Err(CoreError::spec(
                 "max_deflection",
@@ -205,12 +215,28 @@ impl RoadContact {
             ));
         }
         let compliance = compliance(&system, &candidates)?;
-        let mut rc = Self { pressure, tread_offset, inflation, system, candidates, compliance, free_radius, max_deflection, table: Vec::new() };
+        let mut rc = Self {
+            pressure,
+            tread_offset,
+            inflation,
+            system,
+            candidates,
+            compliance,
+            free_radius,
+            max_deflection,
+            table: Vec::new(),
+        };
         let base = rc.base();
-        let mut active: Vec<bool> = base.iter().map(|b| *b < TABLE_FRACTIONS[0] * max_deflection).collect();
+        let mut active: Vec<bool> = base
+            .iter()
+            .map(|b| *b < TABLE_FRACTIONS[0] * max_deflection)
+            .collect();
         for frac in TABLE_FRACTIONS {
             let d = frac * max_deflection;
-            let Ok((lam, _, act, _)) = rc.active_set(Drive::Deflection(d), active.clone(), &base) else { break };
+            let Ok((lam, _, act, _)) = rc.active_set(Drive::Deflection(d), active.clone(), &base)
+            else {
+                break;
+            };
             if rc.touches_window_edge(&act) {
                 break;
             }
@@ -224,8 +250,15 @@ impl RoadContact {
     /// inflated state.
     pub fn bytes(&self) -> usize {
         let spectrum = |s: &Spectrum| s.harmonics.values().map(|h| h.len() * 16).sum::<usize>();
-        let inflation = spectrum(&self.inflation.displacements) + spectrum(&self.inflation.fields) + spectrum(&self.inflation.loads) + spectrum(&self.inflation.reactions);
-        self.system.bytes() + self.compliance.len() * 8 + self.table.iter().map(|t| t.2.len()).sum::<usize>() + inflation + self.candidates.len() * std::mem::size_of::<Candidate>()
+        let inflation = spectrum(&self.inflation.displacements)
+            + spectrum(&self.inflation.fields)
+            + spectrum(&self.inflation.loads)
+            + spectrum(&self.inflation.reactions);
+        self.system.bytes()
+            + self.compliance.len() * 8
+            + self.table.iter().map(|t| t.2.len()).sum::<usize>()
+            + inflation
+            + self.candidates.len() * std::mem::size_of::<Candidate>()
     }
 
     fn c(&self, k: usize, l: usize) -> f64 {
@@ -251,13 +284,19 @@ impl RoadContact {
         let (lambda, delta, active, iterations) = match drive {
             Drive::Deflection(d) => {
                 if !(d.is_finite() && d > 0.0) {
-                    return Err(CoreError::spec("deflection", format!("must be a positive number, got {d}")));
+                    return Err(CoreError::spec(
+                        "deflection",
+                        format!("must be a positive number, got {d}"),
+                    ));
                 }
                 self.active_set(drive, warm_set.unwrap_or_else(|| rigid(d)), &base)?
             }
             Drive::Load(f) => {
                 if !(f.is_finite() && f > 0.0) {
-                    return Err(CoreError::spec("load", format!("must be a positive number, got {f}")));
+                    return Err(CoreError::spec(
+                        "load",
+                        format!("must be a positive number, got {f}"),
+                    ));
                 }
                 let (mut delta, mut active) = match warm {
                     Some(c) => (c.deflection, warm_set.clone().unwrap_or_default()),
@@ -268,7 +307,8 @@ impl RoadContact {
                 };
                 let mut total = 0;
                 for _ in 0..MAX_ITERATIONS {
-                    let (lam, _, act, it) = self.active_set(Drive::Deflection(delta), active, &base)?;
+                    let (lam, _, act, it) =
+                        self.active_set(Drive::Deflection(delta), active, &base)?;
                     total += it;
                     let idx: Vec<usize> = (0..lam.len()).filter(|&k| act[k]).collect();
                     let carried: f64 = lam.iter().sum();
@@ -297,19 +337,35 @@ impl RoadContact {
         let gaps = self.gaps(&lambda, &idx, delta, &base);
         let increment = self.apply(&lambda)?;
         let load = lambda.iter().sum();
-        Ok(Contact { load, deflection: delta, loaded_radius: self.free_radius - delta, stiffness, forces: lambda, gaps, iterations, increment })
+        Ok(Contact {
+            load,
+            deflection: delta,
+            loaded_radius: self.free_radius - delta,
+            stiffness,
+            forces: lambda,
+            gaps,
+            iterations,
+            increment,
+        })
     }
 
     /// Unloaded gap of every candidate to a road at zero deflection.
     fn base(&self) -> Vec<f64> {
-        self.candidates.iter().map(|c| self.free_radius - c.x0).collect()
+        self.candidates
+            .iter()
+            .map(|c| self.free_radius - c.x0)
+            .collect()
     }
 
     /// A starting deflection and patch for load `f`, interpolated in the build-time table.
     fn start_for_load(&self, f: f64) -> Option<(f64, Vec<bool>)> {
         let k = self.table.iter().position(|(_, load, _)| *load >= f)?;
         let (d1, f1, ref a1) = self.table[k];
-        let (d0, f0) = if k > 0 { (self.table[k - 1].0, self.table[k - 1].1) } else { (0.0, 0.0) };
+        let (d0, f0) = if k > 0 {
+            (self.table[k - 1].0, self.table[k - 1].1)
+        } else {
+            (0.0, 0.0)
+        };
         let d = d0 + (d1 - d0) * (f - f0) / (f1 - f0).max(f64::MIN_POSITIVE);
         Some((d, a1.clone()))
     }
@@ -325,10 +381,17 @@ impl RoadContact {
     }
 
     /// The primal-dual active-set iteration from `active`: (forces, deflection, patch, iterations).
-    fn active_set(&self, drive: Drive, mut active: Vec<bool>, base: &[f64]) -> Result<(Vec<f64>, f64, Vec<bool>, usize)> {
+    fn active_set(
+        &self,
+        drive: Drive,
+        mut active: Vec<bool>,
+        base: &[f64],
+    ) -> Result<(Vec<f64>, f64, Vec<bool>, usize)> {
         let m = self.candidates.len();
         if !active.iter().any(|a| *a) {
-            let k = (0..m).min_by(|&a, &b| base[a].total_cmp(&base[b])).unwrap_or(0);
+            let k = (0..m)
+                .min_by(|&a, &b| base[a].total_cmp(&base[b]))
+                .unwrap_or(0);
             active[k] = true;
         }
         let mut lambda = vec![0.0; m];
@@ -361,7 +424,11 @@ impl RoadContact {
             }
             let x = a.partial_piv_lu().solve(&rhs);
             if (0..na + extra).any(|r| !x[(r, 0)].is_finite()) {
-                return Err(CoreError::Singular { harmonic: 0, pivot: 0, size: 0.0 });
+                return Err(CoreError::Singular {
+                    harmonic: 0,
+                    pivot: 0,
+                    size: 0.0,
+                });
             }
             lambda.iter_mut().for_each(|l| *l = 0.0);
             for (r, &k) in idx.iter().enumerate() {
@@ -373,16 +440,29 @@ impl RoadContact {
             };
             let gaps = self.gaps(&lambda, &idx, delta, base);
             let scale = self.max_deflection * 1e-12;
-            let next: Vec<bool> = (0..m).map(|k| if active[k] { lambda[k] > 0.0 } else { gaps[k] < -scale }).collect();
+            let next: Vec<bool> = (0..m)
+                .map(|k| {
+                    if active[k] {
+                        lambda[k] > 0.0
+                    } else {
+                        gaps[k] < -scale
+                    }
+                })
+                .collect();
             if next == active {
                 return Ok((lambda, delta, active, it));
             }
             active = next;
             if !active.iter().any(|a| *a) {
-                return Err(CoreError::spec("load", "the active-set iteration lost contact with the road"));
+                return Err(CoreError::spec(
+                    "load",
+                    "the active-set iteration lost contact with the road",
+                ));
             }
         }
-        Err(CoreError::Factorization(format!("contact: the active set did not settle in {MAX_ITERATIONS} iterations")))
+        Err(CoreError::Factorization(format!(
+            "contact: the active set did not settle in {MAX_ITERATIONS} iterations"
+        )))
     }
 
     /// True when a contact node lies on the outermost row or station of the window.
@@ -551,7 +631,13 @@ pub fn load_deflection(rc: &RoadContact, loads: &[f64]) -> Result<Vec<Contact>> 
 
 /// Vertical stiffness against pressure at a fixed load: (pressure, stiffness,
 /// deflection) per pressure. Each pressure needs its own prestressed factorization.
-pub fn stiffness_vs_pressure(tire: &Tire, setup: &ContactSetup, pressures: &[f64], load: f64, progress: &mut dyn Progress) -> Result<Vec<(f64, f64, f64)>> {
+pub fn stiffness_vs_pressure(
+    tire: &Tire,
+    setup: &ContactSetup,
+    pressures: &[f64],
+    load: f64,
+    progress: &mut dyn Progress,
+) -> Result<Vec<(f64, f64, f64)>> {
     pressures
         .iter()
         .map(|&p| {

@@ -12,26 +12,45 @@ use carcass::spec::TireSpec;
 pub const BREWER_ABD: &str = "[[20400,4036,0,0,0,52.5],[4036,9351,0,0,0,124.9],[0,0,3854,52.5,124.9,0],[0,0,52.5,11.1,22.4,0],[0,0,124.9,22.4,51.9,0],[52.5,124.9,0,0,0,21.4]]";
 
 pub fn tire(json: &str) -> Tire {
-    TireSpec::from_json(json.as_bytes()).expect("spec parses").validate().expect("spec is valid")
+    TireSpec::from_json(json.as_bytes())
+        .expect("spec parses")
+        .validate()
+        .expect("spec is valid")
 }
 
 pub fn brewer() -> Tire {
-    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/cases/brewer-32x8.8.json")).expect("case file");
+    let bytes = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/cases/brewer-32x8.8.json"
+    ))
+    .expect("case file");
     TireSpec::from_json(&bytes).unwrap().validate().unwrap()
 }
 
 /// Solves and asserts the two checks every solution must pass: the solve residual
 /// and global equilibrium of bead reactions against the applied load.
 pub fn solve(tire: &Tire, n_phi: usize, n_xi: usize, route: Route) -> (System, Solution) {
-    let system = System::build(tire, Grid::new(n_phi, n_xi, "grid").unwrap(), route, &mut Silent).expect("system builds");
+    let system = System::build(
+        tire,
+        Grid::new(n_phi, n_xi, "grid").unwrap(),
+        route,
+        &mut Silent,
+    )
+    .expect("system builds");
     let sol = Solution::solve(&system, &tire.loads).expect("solves");
     assert!(sol.residual < 1e-8, "solve residual {:e}", sol.residual);
-    assert!(sol.equilibrium.error < 1e-6, "equilibrium error {:e}", sol.equilibrium.error);
+    assert!(
+        sol.equilibrium.error < 1e-6,
+        "equilibrium error {:e}",
+        sol.equilibrium.error
+    );
     (system, sol)
 }
 
 pub fn isotropic(e: f64, nu: f64, t: f64) -> String {
-    format!(r#"[{{"from":0,"to":1,"isotropic":{{"youngs_modulus":{e},"poisson_ratio":{nu},"thickness":{t}}}}}]"#)
+    format!(
+        r#"[{{"from":0,"to":1,"isotropic":{{"youngs_modulus":{e},"poisson_ratio":{nu},"thickness":{t}}}}}]"#
+    )
 }
 
 pub fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {

@@ -156,12 +156,21 @@ impl DirectFactor {
         check(progress, "sparse factorization", 2, 3)?;
         let factor = if hermitian {
             // The elastic stiffness is symmetric; Cholesky reads its lower half.
-            mat.sp_cholesky(faer::Side::Lower).map(|c| SparseFactor::Cholesky(Box::new(c))).map_err(|e| CoreError::Factorization(format!("sparse Cholesky: {e:?}")))?
+            mat.sp_cholesky(faer::Side::Lower)
+                .map(|c| SparseFactor::Cholesky(Box::new(c)))
+                .map_err(|e| CoreError::Factorization(format!("sparse Cholesky: {e:?}")))?
         } else {
-            mat.sp_lu().map(|l| SparseFactor::Lu(Box::new(l))).map_err(|e| CoreError::Factorization(format!("sparse LU: {e:?}")))?
+            mat.sp_lu()
+                .map(|l| SparseFactor::Lu(Box::new(l)))
+                .map_err(|e| CoreError::Factorization(format!("sparse LU: {e:?}")))?
         };
         check(progress, "sparse factorization", 3, 3)?;
-        Ok(Self { factor, index, n_free, nnz })
+        Ok(Self {
+            factor,
+            index,
+            n_free,
+            nnz,
+        })
     }
 
     pub fn solve(&self, f: &Spectrum, mesh: &Mesh) -> Spectrum {
