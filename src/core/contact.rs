@@ -328,7 +328,10 @@ impl RoadContact {
         };
         if delta > self.max_deflection * 1.1 || self.touches_window_edge(&active) {
             return Err(CoreError::spec(
-                "load",
+                match drive {
+                    Drive::Load(_) => "load",
+                    Drive::Deflection(_) => "deflection",
+                },
                 format!("the patch reaches the edge of the contact window built for deflections up to {:.4}: rebuild with a larger max_deflection", self.max_deflection),
             ));
         }
