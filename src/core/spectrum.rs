@@ -76,6 +76,43 @@ impl Spectrum {
         }
     }
 
+    /// Adds a sparse grid field given as (station, unknown, value): the same as
+    /// [`Spectrum::add_grid`] of a grid holding just these values, at a cost
+    /// proportional to their number rather than to the grid's size.
+    pub fn add_station_values(&mut self, values: &[(usize, usize, f64)]) {
+        if values.is_empty() {
+            return;
+        }
+        let (n_xi, n_dof) = (self.n_xi, self.n_dof);
+        // e^{-i 2 pi k / n_xi}: the twiddle of harmonic n at station j is k = n j mod n_xi.
+        let twiddle: Vec<Complex64> = (0..n_xi)
+            .map(|k| Complex64::from_polar(1.0, -std::f64::consts::TAU * k as f64 / n_xi as f64))
+            .collect();
+        let scale = 1.0 / n_xi as f64;
+        let mut dense = vec![vec![Complex64::default(); n_dof]; self.n_harmonics()];
+        for &(j, p, v) in values {
+            let (mut k, v) = (0, v * scale);
+            for h in dense.iter_mut() {
+                h[p] += twiddle[k] * v;
+                k += j % n_xi;
+                if k >= n_xi {
+                    k -= n_xi;
+                }
+            }
+        }
+        for (n, h) in dense.into_iter().enumerate() {
+            if h.iter().all(|x| *x == Complex64::default()) {
+                continue;
+            }
+            match self.harmonics.get_mut(&n) {
+                Some(old) => old.iter_mut().zip(&h).for_each(|(a, b)| *a += b),
+                None => {
+                    self.harmonics.insert(n, h);
+                }
+            }
+        }
+    }
+
     /// Synthesises the real field on every station, station-major.
     pub fn to_grid(&self) -> Vec<f64> {
         let (n_xi, n_dof) = (self.n_xi, self.n_dof);
@@ -123,6 +160,38 @@ impl Spectrum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sparse station values analyse to the same harmonics as the full grid holding
+    /// them (to round-off: a direct sum against the FFT).
+    #[test]
+    fn station_values_match_the_grid_analysis() {
+        for n_xi in [7usize, 12, 180] {
+            let n_dof = 4;
+            let values = [
+                (0, 1, 2.5),
+                (3, 1, -1.0),
+                (5, 0, 0.75),
+                (n_xi - 1, 3, 4.0),
+                (3, 1, 0.5),
+            ];
+            let mut grid = vec![0.0; n_xi * n_dof];
+            for &(j, p, v) in &values {
+                grid[j * n_dof + p] += v;
+            }
+            let (mut a, mut b) = (Spectrum::zero(n_xi, n_dof), Spectrum::zero(n_xi, n_dof));
+            a.add_grid(&grid);
+            b.add_station_values(&values);
+            assert_eq!(
+                a.harmonics.keys().collect::<Vec<_>>(),
+                b.harmonics.keys().collect::<Vec<_>>()
+            );
+            for (n, ha) in &a.harmonics {
+                for (x, y) in ha.iter().zip(&b.harmonics[n]) {
+                    assert!((x - y).norm() < 1e-14, "harmonic {n}: {x} vs {y}");
+                }
+            }
+        }
+    }
 
     /// Analysis then synthesis returns the grid field, odd and even grids alike.
     #[test]

@@ -66,9 +66,11 @@ impl<T: Copy + Default + AddAssign + Mul<Output = T>> Band<T> {
         (0..self.n)
             .map(|i| {
                 let (lo, hi) = self.row_range(i);
+                let start = self.idx(i, lo);
+                let row = &self.data[start..=start + (hi - lo)];
                 let mut acc = T::default();
-                for j in lo..=hi {
-                    acc += self.data[self.idx(i, j)] * x[j];
+                for (a, b) in row.iter().zip(&x[lo..=hi]) {
+                    acc += *a * *b;
                 }
                 acc
             })
