@@ -180,3 +180,52 @@ fn load_deflection_curve_converges_under_refinement() {
     // Monotone: more load, more deflection.
     assert!(c.windows(2).all(|w| w[1] > w[0]));
 }
+
+/// The two drives describe one state: the deflection a load settles at, given back
+/// as a deflection, carries that load on the same patch (1e-9), whether the solve
+/// starts from the build-time table or from a far-off answer; and the reported
+/// stiffness is the derivative of load by deflection, here by central differences
+/// (exact on a fixed patch, where the load is linear in the deflection).
+#[test]
+fn load_and_deflection_drives_agree() {
+    let rc = build(&brewer(), 31, 90, 95.0, 2.5);
+    let far = rc.solve(Drive::Load(9000.0)).unwrap();
+    let patch = |c: &carcass::core::contact::Contact| -> Vec<bool> {
+        c.forces.iter().map(|f| *f > 0.0).collect()
+    };
+    let mut slopes_checked = 0;
+    for f in [800.0, 3000.0, 6000.0] {
+        let by_load = rc.solve(Drive::Load(f)).unwrap();
+        assert!(
+            (by_load.load - f).abs() <= 1e-9 * f,
+            "{} vs {f}",
+            by_load.load
+        );
+        let by_deflection = rc.solve(Drive::Deflection(by_load.deflection)).unwrap();
+        assert!(
+            (by_deflection.load - f).abs() <= 1e-9 * f,
+            "{f} lbf settles at {} in, which carries {} lbf",
+            by_load.deflection,
+            by_deflection.load
+        );
+        assert_eq!(patch(&by_load), patch(&by_deflection));
+        let warm = rc.solve_from(Drive::Load(f), Some(&far)).unwrap();
+        assert_eq!(patch(&by_load), patch(&warm));
+        assert!((warm.deflection - by_load.deflection).abs() <= 1e-9 * by_load.deflection);
+
+        let h = 1e-7 * by_load.deflection;
+        let up = rc.solve(Drive::Deflection(by_load.deflection + h)).unwrap();
+        let down = rc.solve(Drive::Deflection(by_load.deflection - h)).unwrap();
+        if patch(&up) == patch(&by_load) && patch(&down) == patch(&by_load) {
+            let slope = (up.load - down.load) / (2.0 * h);
+            assert!(
+                (slope - by_load.stiffness).abs() <= 1e-5 * by_load.stiffness,
+                "{f} lbf: stiffness {} vs dF/d delta {slope}",
+                by_load.stiffness
+            );
+            slopes_checked += 1;
+        }
+    }
+    // A patch that changes within +-h skips the slope; most must not.
+    assert!(slopes_checked >= 2, "only {slopes_checked} slopes checked");
+}

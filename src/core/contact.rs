@@ -25,7 +25,10 @@
 //! and source direction by rotational symmetry. The patch is found by a primal-dual
 //! active-set iteration (Hintermueller, Ito & Kunisch, SIAM J. Optim. 13 (2002) 865),
 //! with the total load as an extra equation when the load, not the deflection, is
-//! given. The vertical stiffness at the answer is `dF/d delta = 1^T C_AA^-1 1`.
+//! given; both drives come from one factorization of `C_AA` per pass (see
+//! `RoadContact::active_set`). The vertical stiffness at the answer is
+//! `dF/d delta = 1^T C_AA^-1 1`. Settled patches every 5% of the window, computed
+//! when the contact is built, start each load near its answer (two passes, typically).
 //!
 //! The contact forces are then applied as a load case to the prestressed system, so
 //! the answer carries the same residual and equilibrium checks as any solve, and the
@@ -94,7 +97,8 @@ pub struct RoadContact {
     /// The prestressed, factorized system for road loads.
     pub system: System,
     pub candidates: Vec<Candidate>,
-    /// Compliance, row-major `m x m`.
+    /// Compliance, column-major `m x m`: column `l` is the response of every
+    /// candidate to a unit road force at `l`.
     compliance: Vec<f64>,
     /// Largest x of the inflated contact surface: the free inflated radius.
     pub free_radius: f64,
@@ -105,8 +109,26 @@ pub struct RoadContact {
     table: Vec<(f64, f64, Vec<bool>)>,
 }
 
-/// Deflections (fractions of the window) settled at build time as starting points.
-const TABLE_FRACTIONS: [f64; 6] = [0.05, 0.15, 0.3, 0.5, 0.7, 0.9];
+/// Deflections (fractions of the window) settled at build time as starting points:
+/// every 5% of the window.
+const TABLE_FRACTIONS: [f64; 19] = {
+    let mut f = [0.0; 19];
+    let mut k = 0;
+    while k < 19 {
+        f[k] = 0.05 * (k + 1) as f64;
+        k += 1;
+    }
+    f
+};
+
+/// A patch the active-set iteration settled on.
+struct Settled {
+    lambda: Vec<f64>,
+    delta: f64,
+    stiffness: f64,
+    active: Vec<bool>,
+    iterations: usize,
+}
 
 /// One loaded answer.
 #[derive(Debug, Clone)]
@@ -233,15 +255,15 @@ impl RoadContact {
             .collect();
         for frac in TABLE_FRACTIONS {
             let d = frac * max_deflection;
-            let Ok((lam, _, act, _)) = rc.active_set(Drive::Deflection(d), active.clone(), &base)
-            else {
+            let Ok(settled) = rc.active_set(Drive::Deflection(d), active.clone(), &base) else {
                 break;
             };
-            if rc.touches_window_edge(&act) {
+            if rc.touches_window_edge(&settled.active) {
                 break;
             }
-            rc.table.push((d, lam.iter().sum(), act.clone()));
-            active = act;
+            rc.table
+                .push((d, settled.lambda.iter().sum(), settled.active.clone()));
+            active = settled.active;
         }
         Ok(rc)
     }
@@ -262,7 +284,7 @@ impl RoadContact {
     }
 
     fn c(&self, k: usize, l: usize) -> f64 {
-        self.compliance[k * self.candidates.len() + l]
+        self.compliance[l * self.candidates.len() + k]
     }
 
     /// Solves the contact problem for a load or a deflection.
@@ -273,15 +295,14 @@ impl RoadContact {
     /// Solves starting from a nearby answer (the previous point of a sweep), which
     /// usually settles the patch in one or two iterations.
     ///
-    /// A given deflection goes straight to the active-set iteration. A given load is
-    /// reached by Newton steps on the deflection with the exact tangent
-    /// `dF/d delta = 1^T C_AA^-1 1`, each a warm-started deflection solve, and is then
-    /// met exactly by one load-driven pass on the settled patch.
+    /// Without one, a given load starts from the build-time table: the settled patch
+    /// of the next larger tabulated load, at the deflection interpolated between its
+    /// neighbours; a given deflection starts from the rigid overlap.
     pub fn solve_from(&self, drive: Drive, warm: Option<&Contact>) -> Result<Contact> {
         let base = self.base();
         let rigid = |d: f64| -> Vec<bool> { base.iter().map(|b| *b < d).collect() };
         let warm_set = warm.map(|c| c.forces.iter().map(|f| *f > 0.0).collect::<Vec<bool>>());
-        let (lambda, delta, active, iterations) = match drive {
+        let start = match drive {
             Drive::Deflection(d) => {
                 if !(d.is_finite() && d > 0.0) {
                     return Err(CoreError::spec(
@@ -289,7 +310,7 @@ impl RoadContact {
                         format!("must be a positive number, got {d}"),
                     ));
                 }
-                self.active_set(drive, warm_set.unwrap_or_else(|| rigid(d)), &base)?
+                warm_set.unwrap_or_else(|| rigid(d))
             }
             Drive::Load(f) => {
                 if !(f.is_finite() && f > 0.0) {
@@ -298,35 +319,17 @@ impl RoadContact {
                         format!("must be a positive number, got {f}"),
                     ));
                 }
-                let (mut delta, mut active) = match warm {
-                    Some(c) => (c.deflection, warm_set.clone().unwrap_or_default()),
-                    None => self.start_for_load(f).unwrap_or_else(|| {
-                        let d = 0.05 * self.max_deflection;
-                        (d, rigid(d))
-                    }),
-                };
-                let mut total = 0;
-                for _ in 0..MAX_ITERATIONS {
-                    let (lam, _, act, it) =
-                        self.active_set(Drive::Deflection(delta), active, &base)?;
-                    total += it;
-                    let idx: Vec<usize> = (0..lam.len()).filter(|&k| act[k]).collect();
-                    let carried: f64 = lam.iter().sum();
-                    let k = self.patch_stiffness(&idx);
-                    active = act;
-                    if (carried - f).abs() <= 1e-9 * f || !(k.is_finite() && k > 0.0) {
-                        break;
-                    }
-                    delta = (delta + (f - carried) / k).max(0.5 * delta);
-                    if delta > 1.5 * self.max_deflection {
-                        break;
-                    }
+                match warm_set {
+                    Some(set) => set,
+                    None => self
+                        .start_for_load(f)
+                        .unwrap_or_else(|| rigid(0.05 * self.max_deflection)),
                 }
-                let (lam, d, act, it) = self.active_set(drive, active, &base)?;
-                (lam, d, act, total + it)
             }
         };
-        if delta > self.max_deflection * 1.1 || self.touches_window_edge(&active) {
+        let settled = self.active_set(drive, start, &base)?;
+        let (delta, active) = (settled.delta, &settled.active);
+        if delta > self.max_deflection * 1.1 || self.touches_window_edge(active) {
             return Err(CoreError::spec(
                 match drive {
                     Drive::Load(_) => "load",
@@ -336,18 +339,16 @@ impl RoadContact {
             ));
         }
         let idx: Vec<usize> = (0..active.len()).filter(|&k| active[k]).collect();
-        let stiffness = self.patch_stiffness(&idx);
-        let gaps = self.gaps(&lambda, &idx, delta, &base);
-        let increment = self.apply(&lambda)?;
-        let load = lambda.iter().sum();
+        let gaps = self.gaps(&settled.lambda, &idx, delta, &base);
+        let increment = self.apply(&settled.lambda)?;
         Ok(Contact {
-            load,
+            load: settled.lambda.iter().sum(),
             deflection: delta,
             loaded_radius: self.free_radius - delta,
-            stiffness,
-            forces: lambda,
+            stiffness: settled.stiffness,
+            forces: settled.lambda,
             gaps,
-            iterations,
+            iterations: settled.iterations,
             increment,
         })
     }
@@ -360,36 +361,35 @@ impl RoadContact {
             .collect()
     }
 
-    /// A starting deflection and patch for load `f`, interpolated in the build-time table.
-    fn start_for_load(&self, f: f64) -> Option<(f64, Vec<bool>)> {
+    /// A starting patch for load `f`: the settled patch of the smallest tabulated
+    /// load at least `f` (the iteration sheds the nodes it does not need).
+    fn start_for_load(&self, f: f64) -> Option<Vec<bool>> {
         let k = self.table.iter().position(|(_, load, _)| *load >= f)?;
-        let (d1, f1, ref a1) = self.table[k];
-        let (d0, f0) = if k > 0 {
-            (self.table[k - 1].0, self.table[k - 1].1)
-        } else {
-            (0.0, 0.0)
-        };
-        let d = d0 + (d1 - d0) * (f - f0) / (f1 - f0).max(f64::MIN_POSITIVE);
-        Some((d, a1.clone()))
+        Some(self.table[k].2.clone())
     }
 
+    /// Gaps of every candidate with forces `lambda` on the patch `idx`.
     fn gaps(&self, lambda: &[f64], idx: &[usize], delta: f64, base: &[f64]) -> Vec<f64> {
         let m = self.candidates.len();
-        (0..m)
-            .map(|k| {
-                let row = &self.compliance[k * m..(k + 1) * m];
-                base[k] - delta + idx.iter().map(|&l| row[l] * lambda[l]).sum::<f64>()
-            })
-            .collect()
+        let mut g: Vec<f64> = base.iter().map(|b| b - delta).collect();
+        for &l in idx {
+            let (col, f) = (&self.compliance[l * m..(l + 1) * m], lambda[l]);
+            for (gk, c) in g.iter_mut().zip(col) {
+                *gk += c * f;
+            }
+        }
+        g
     }
 
-    /// The primal-dual active-set iteration from `active`: (forces, deflection, patch, iterations).
-    fn active_set(
-        &self,
-        drive: Drive,
-        mut active: Vec<bool>,
-        base: &[f64],
-    ) -> Result<(Vec<f64>, f64, Vec<bool>, usize)> {
+    /// The primal-dual active-set iteration from `active`.
+    ///
+    /// Each pass factorizes `C_AA` of the trial patch once and solves it for two
+    /// right-hand sides, the unloaded gaps `b_A` and ones: with `C_AA x = b_A` and
+    /// `C_AA y = 1`, closing the gaps at deflection `delta` takes `lambda_A = delta
+    /// y - x`, the patch stiffness is `1^T y`, and a given load `F` fixes `delta =
+    /// (F + 1^T x) / 1^T y`. So a load and a deflection cost the same, and the
+    /// stiffness comes with the settled patch.
+    fn active_set(&self, drive: Drive, mut active: Vec<bool>, base: &[f64]) -> Result<Settled> {
         let m = self.candidates.len();
         if !active.iter().any(|a| *a) {
             let k = (0..m)
@@ -397,52 +397,11 @@ impl RoadContact {
                 .unwrap_or(0);
             active[k] = true;
         }
-        let mut lambda = vec![0.0; m];
-        for it in 1..=MAX_ITERATIONS {
+        let scale = self.max_deflection * 1e-12;
+        for iterations in 1..=MAX_ITERATIONS {
             let idx: Vec<usize> = (0..m).filter(|&k| active[k]).collect();
-            let na = idx.len();
-            let extra = matches!(drive, Drive::Load(_)) as usize;
-            let mut a = faer::Mat::<f64>::zeros(na + extra, na + extra);
-            let mut rhs = faer::Mat::<f64>::zeros(na + extra, 1);
-            for (r, &k) in idx.iter().enumerate() {
-                let row = &self.compliance[k * m..(k + 1) * m];
-                for (c, &l) in idx.iter().enumerate() {
-                    a[(r, c)] = row[l];
-                }
-                rhs[(r, 0)] = -base[k];
-            }
-            match drive {
-                Drive::Load(f) => {
-                    for r in 0..na {
-                        a[(r, na)] = -1.0;
-                        a[(na, r)] = 1.0;
-                    }
-                    rhs[(na, 0)] = f;
-                }
-                Drive::Deflection(d) => {
-                    for r in 0..na {
-                        rhs[(r, 0)] += d;
-                    }
-                }
-            }
-            let x = a.partial_piv_lu().solve(&rhs);
-            if (0..na + extra).any(|r| !x[(r, 0)].is_finite()) {
-                return Err(CoreError::Singular {
-                    harmonic: 0,
-                    pivot: 0,
-                    size: 0.0,
-                });
-            }
-            lambda.iter_mut().for_each(|l| *l = 0.0);
-            for (r, &k) in idx.iter().enumerate() {
-                lambda[k] = x[(r, 0)];
-            }
-            let delta = match drive {
-                Drive::Load(_) => x[(na, 0)],
-                Drive::Deflection(d) => d,
-            };
+            let (lambda, delta, stiffness) = self.patch_solve(&idx, drive, base)?;
             let gaps = self.gaps(&lambda, &idx, delta, base);
-            let scale = self.max_deflection * 1e-12;
             let next: Vec<bool> = (0..m)
                 .map(|k| {
                     if active[k] {
@@ -453,12 +412,21 @@ impl RoadContact {
                 })
                 .collect();
             if next == active {
-                return Ok((lambda, delta, active, it));
+                return Ok(Settled {
+                    lambda,
+                    delta,
+                    stiffness,
+                    active,
+                    iterations,
+                });
             }
             active = next;
             if !active.iter().any(|a| *a) {
                 return Err(CoreError::spec(
-                    "load",
+                    match drive {
+                        Drive::Load(_) => "load",
+                        Drive::Deflection(_) => "deflection",
+                    },
                     "the active-set iteration lost contact with the road",
                 ));
             }
@@ -466,6 +434,37 @@ impl RoadContact {
         Err(CoreError::Factorization(format!(
             "contact: the active set did not settle in {MAX_ITERATIONS} iterations"
         )))
+    }
+
+    /// Forces, deflection and stiffness of the patch `idx` held in contact.
+    fn patch_solve(
+        &self,
+        idx: &[usize],
+        drive: Drive,
+        base: &[f64],
+    ) -> Result<(Vec<f64>, f64, f64)> {
+        let (m, na) = (self.candidates.len(), idx.len());
+        let a = faer::Mat::<f64>::from_fn(na, na, |r, c| self.c(idx[r], idx[c]));
+        let rhs = faer::Mat::<f64>::from_fn(na, 2, |r, c| if c == 0 { base[idx[r]] } else { 1.0 });
+        let x = a.partial_piv_lu().solve(&rhs);
+        let (sum_x, stiffness) =
+            (0..na).fold((0.0, 0.0), |(sx, sy), r| (sx + x[(r, 0)], sy + x[(r, 1)]));
+        let delta = match drive {
+            Drive::Load(f) => (f + sum_x) / stiffness,
+            Drive::Deflection(d) => d,
+        };
+        if !(delta.is_finite() && stiffness.is_finite() && stiffness > 0.0) {
+            return Err(CoreError::Singular {
+                harmonic: 0,
+                pivot: 0,
+                size: 0.0,
+            });
+        }
+        let mut lambda = vec![0.0; m];
+        for (r, &k) in idx.iter().enumerate() {
+            lambda[k] = delta * x[(r, 1)] - x[(r, 0)];
+        }
+        Ok((lambda, delta, stiffness))
     }
 
     /// True when a contact node lies on the outermost row or station of the window.
@@ -481,28 +480,17 @@ impl RoadContact {
             .any(|(c, a)| *a && (c.x0 - lo) < 1e-9 * self.free_radius)
     }
 
-    /// `1^T C_AA^-1 1` for the active candidates `idx`.
-    fn patch_stiffness(&self, idx: &[usize]) -> f64 {
-        let na = idx.len();
-        let a = faer::Mat::<f64>::from_fn(na, na, |r, c| self.c(idx[r], idx[c]));
-        let ones = faer::Mat::<f64>::from_fn(na, 1, |_, _| 1.0);
-        let x = a.partial_piv_lu().solve(&ones);
-        (0..na).map(|r| x[(r, 0)]).sum()
-    }
-
     /// The road forces `lambda` as a load case on the prestressed system.
     fn apply(&self, lambda: &[f64]) -> Result<Solution> {
         let mesh = &self.system.mesh;
-        let nd = mesh.n_dof();
-        let mut grid = vec![0.0; mesh.grid.n_xi * nd];
+        let mut values = Vec::with_capacity(3 * lambda.len());
         for (c, &l) in self.candidates.iter().zip(lambda) {
-            if l == 0.0 {
-                continue;
+            if l != 0.0 {
+                road_force(mesh, c.i, c.j, l, &mut values);
             }
-            add_road_force(&mut grid, mesh, c.i, c.j, l);
         }
-        let mut f = Spectrum::zero(mesh.grid.n_xi, nd);
-        f.add_grid(&grid);
+        let mut f = Spectrum::zero(mesh.grid.n_xi, mesh.n_dof());
+        f.add_station_values(&values);
         let q = self.system.solve(&f)?;
         Ok(Solution::checked(&self.system, f, q))
     }
@@ -517,18 +505,19 @@ impl RoadContact {
     }
 }
 
-/// Adds a road force `lambda` (along -x) at node `i`, station `j`, to a grid load.
-fn add_road_force(grid: &mut [f64], mesh: &Mesh, i: usize, j: usize, lambda: f64) {
-    let nd = mesh.n_dof();
+/// The nodal loads of a road force `lambda` (along -x) at node `i`, station `j`, as
+/// (station, unknown, value).
+fn road_force(mesh: &Mesh, i: usize, j: usize, lambda: f64, out: &mut Vec<(usize, usize, f64)>) {
     let xi = mesh.circ.xi(j);
     // -x in the station's cylindrical frame.
     let (fr, fx) = (-lambda * xi.cos(), lambda * xi.sin());
     let node = &mesh.nodes[i];
     let (t, n) = (node.tangent(), node.normal());
-    let base = j * nd;
-    grid[base + dof(i, 0)] += fr * t[0];
-    grid[base + dof(i, 1)] += fx;
-    grid[base + dof(i, 2)] += fr * n[0];
+    out.extend([
+        (j, dof(i, 0), fr * t[0]),
+        (j, dof(i, 1), fx),
+        (j, dof(i, 2), fr * n[0]),
+    ]);
 }
 
 /// Membrane resultants of a solution at every half station (harmonic 0).
@@ -616,7 +605,7 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
             let v = -cs * rr[1] + ss * rx[1];
             let xt = mesh.circ.xi(t.j);
             let ux = ur * xt.cos() - v * xt.sin();
-            c[k * m + l] = -ux;
+            c[l * m + k] = -ux;
         }
     }
     Ok(c)
