@@ -917,12 +917,25 @@ components:
       type: object
       required:
       - residual
+      - harmonics_solved
+      - contact_residual
+      - compliance_residual
       - equilibrium_error
       - force_balance_error
       - min_contact_force
       - max_penetration
       - passed
       properties:
+        compliance_residual:
+          type: number
+          format: double
+          description: Largest relative residual of the shell solves behind the prepared compliance.
+        contact_residual:
+          type: number
+          format: double
+          description: |-
+            Residual of the patch solve, relative: the gaps left at the contact nodes over
+            the gaps it closed.
         equilibrium_error:
           type: number
           format: double
@@ -930,6 +943,12 @@ components:
           type: number
           format: double
           description: '|axle force - contact force| / contact force.'
+        harmonics_solved:
+          type: integer
+          description: |-
+            Circumferential harmonics that solve covered: 2 (harmonics 0 and 1, all that
+            the axle force and moment depend on) without the loaded profile, every one with it.
+          minimum: 0
         max_penetration:
           type: number
           format: double
@@ -943,6 +962,9 @@ components:
         residual:
           type: number
           format: double
+          description: |-
+            `|K q - f| / |f|` of the shell solve of the road load, over the harmonics it
+            covered (`harmonics_solved`).
     AxleDetail:
       type: string
       description: How much of a loaded answer to return.

@@ -169,13 +169,34 @@ fn loaded(c: &mut Criterion) {
         g.bench_function(format!("cached load request, {load} lbf"), |b| {
             b.iter(|| {
                 let c = rc.solve(Drive::Load(load)).unwrap();
-                black_box(
-                    serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units, Detail::Summary))
-                        .unwrap(),
-                )
+                black_box(serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units)).unwrap())
             })
         });
     }
+    // Loads off the build-time table's points: 25 from 500 to 9500 lbf, 375 lbf apart.
+    let spread: Vec<f64> = (0..25).map(|k| 500.0 + 375.0 * k as f64).collect();
+    g.bench_function(
+        "cached load requests, 25 loads 500-9500 lbf (all 25)",
+        |b| {
+            b.iter(|| {
+                for &load in &spread {
+                    let c = rc.solve(Drive::Load(load)).unwrap();
+                    black_box(serde_json::to_vec(&AxleReport::new(&rc, &c, tire.units)).unwrap());
+                }
+            })
+        },
+    );
+    g.bench_function(
+        "cached load request with the loaded profile, 3000 lbf",
+        |b| {
+            b.iter(|| {
+                let c = rc.solve(Drive::Load(3000.0)).unwrap();
+                let increment = rc.increment(&c).unwrap();
+                let report = AxleReport::new(&rc, &c, tire.units).with_profile(&rc, &c, &increment);
+                black_box(serde_json::to_vec(&report).unwrap())
+            })
+        },
+    );
     let loads: Vec<f64> = (1..=20).map(|k| 450.0 * k as f64).collect();
     g.bench_function("20-point load-deflection sweep to 9000 lbf", |b| {
         b.iter(|| black_box(load_deflection(&rc, &loads).unwrap()))

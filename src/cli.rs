@@ -428,7 +428,7 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     for d in drives {
         let t = Instant::now();
         let c = rc.solve(d)?;
-        let r = AxleReport::new(&rc, &c, tire.units, Detail::Summary);
+        let r = AxleReport::new(&rc, &c, tire.units);
         reports.push((r, t.elapsed()));
         last = Some(c);
     }
@@ -473,11 +473,10 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     }
     if let (Some(dir), Some(c)) = (&args.out, &last) {
         std::fs::create_dir_all(dir)?;
-        std::fs::write(
-            dir.join("axle.json"),
-            serde_json::to_vec_pretty(&AxleReport::new(&rc, c, tire.units, Detail::Profile))?,
-        )?;
-        for (name, svg) in crate::figures::loaded_figures(&rc, c, tire.units) {
+        let increment = rc.increment(c)?;
+        let report = AxleReport::new(&rc, c, tire.units).with_profile(&rc, c, &increment);
+        std::fs::write(dir.join("axle.json"), serde_json::to_vec_pretty(&report)?)?;
+        for (name, svg) in crate::figures::loaded_figures(&rc, c, &increment, tire.units) {
             std::fs::write(dir.join(format!("{name}.svg")), svg)?;
         }
     }

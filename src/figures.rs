@@ -141,10 +141,11 @@ pub fn inflation_figures(
 pub const LOADED_FIGURES: [&str; 2] = ["contact-patch", "loaded-cross-section"];
 
 /// The contact-pressure map in the road plane and the loaded cross-section through
-/// the patch, as (name, SVG document).
+/// the patch (`increment`: the answer's whole loaded increment), as (name, SVG document).
 pub fn loaded_figures(
     rc: &crate::core::contact::RoadContact,
     c: &crate::core::contact::Contact,
+    increment: &crate::core::solution::Solution,
     units: Units,
 ) -> Vec<(&'static str, String)> {
     use crate::plot::{render_heatmap, Heatmap};
@@ -204,7 +205,7 @@ pub fn loaded_figures(
         outline: Vec::new(),
         equal_aspect: true,
     };
-    let inc = c.increment.clone().with_fields(&rc.system);
+    let inc = increment;
     let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
     let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
     let (ur0, uz0) = (

@@ -475,7 +475,17 @@ pub struct PatchReport {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct AxleChecks {
+    /// `|K q - f| / |f|` of the shell solve of the road load, over the harmonics it
+    /// covered (`harmonics_solved`).
     pub residual: f64,
+    /// Circumferential harmonics that solve covered: 2 (harmonics 0 and 1, all that
+    /// the axle force and moment depend on) without the loaded profile, every one with it.
+    pub harmonics_solved: usize,
+    /// Residual of the patch solve, relative: the gaps left at the contact nodes over
+    /// the gaps it closed.
+    pub contact_residual: f64,
+    /// Largest relative residual of the shell solves behind the prepared compliance.
+    pub compliance_residual: f64,
     pub equilibrium_error: f64,
     /// |axle force - contact force| / contact force.
     pub force_balance_error: f64,
@@ -484,6 +494,36 @@ pub struct AxleChecks {
     /// Largest penetration of a candidate node into the road (zero or round-off).
     pub max_penetration: f64,
     pub passed: bool,
+}
+
+impl AxleChecks {
+    fn new(
+        rc: &crate::core::contact::RoadContact,
+        c: &crate::core::contact::Contact,
+        shell: &Solution,
+        force_balance_error: f64,
+    ) -> Self {
+        let min_contact_force = c.forces.iter().cloned().fold(0.0, f64::min);
+        let max_penetration = c.gaps.iter().cloned().fold(0.0, f64::min).abs();
+        let passed = shell.residual <= RESIDUAL_TOLERANCE
+            && c.contact_residual <= RESIDUAL_TOLERANCE
+            && rc.compliance_residual <= RESIDUAL_TOLERANCE
+            && shell.equilibrium.error <= EQUILIBRIUM_TOLERANCE
+            && force_balance_error <= EQUILIBRIUM_TOLERANCE
+            && min_contact_force >= 0.0
+            && max_penetration <= 1e-9 * rc.free_radius;
+        Self {
+            residual: shell.residual,
+            harmonics_solved: shell.displacements.harmonics.len(),
+            contact_residual: c.contact_residual,
+            compliance_residual: rc.compliance_residual,
+            equilibrium_error: shell.equilibrium.error,
+            force_balance_error,
+            min_contact_force,
+            max_penetration,
+            passed,
+        }
+    }
 }
 
 /// Where this linearised answer stands against a real tire.
@@ -559,11 +599,11 @@ fn hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
 }
 
 impl AxleReport {
+    /// The answer without the loaded profile (see [`AxleReport::with_profile`]).
     pub fn new(
         rc: &crate::core::contact::RoadContact,
         c: &crate::core::contact::Contact,
         units: Units,
-        detail: Detail,
     ) -> Self {
         let mesh = &rc.system.mesh;
         let axle = rc.axle_wrench(c);
@@ -606,14 +646,7 @@ impl AxleReport {
             ((axle.force[0] - f_road[0]).powi(2) + axle.force[1].powi(2) + axle.force[2].powi(2))
                 .sqrt()
                 / contact_force.max(f64::MIN_POSITIVE);
-        let min_contact_force = c.forces.iter().cloned().fold(0.0, f64::min);
-        let max_penetration = c.gaps.iter().cloned().fold(0.0, f64::min).abs();
-        let inc = &c.increment;
-        let passed = inc.residual <= RESIDUAL_TOLERANCE
-            && inc.equilibrium.error <= EQUILIBRIUM_TOLERANCE
-            && force_balance_error <= EQUILIBRIUM_TOLERANCE
-            && min_contact_force >= 0.0
-            && max_penetration <= 1e-9 * rc.free_radius;
+        let checks = AxleChecks::new(rc, c, &c.axle, force_balance_error);
         let mean_pressure = contact_force / area.max(f64::MIN_POSITIVE);
         let ratio = mean_pressure / rc.pressure;
         let statement = format!(
@@ -626,29 +659,6 @@ impl AxleReport {
              solve is needed for rated deflections.",
             ratio
         );
-        let profile = (detail != Detail::Summary).then(|| {
-            let inc = c.increment.clone().with_fields(&rc.system);
-            Profile {
-                xi_deg: 0.0,
-                s: mesh.nodes.iter().map(|n| n.s).collect(),
-                r: mesh.nodes.iter().map(|n| n.r).collect(),
-                z: mesh.nodes.iter().map(|n| n.z).collect(),
-                fields: QUANTITIES
-                    .iter()
-                    .map(|q| {
-                        let a = rc.inflation.profile(q, 0.0);
-                        let b = inc.profile(q, 0.0);
-                        (
-                            q.to_string(),
-                            a.iter().zip(&b).map(|(x, y)| x + y).collect(),
-                        )
-                    })
-                    .collect(),
-                // Ply stresses of the loaded state need the summed fields; they are
-                // reported for inflation only.
-                plies: Vec::new(),
-            }
-        });
         Self {
             units: units.into(),
             grid: GridReport {
@@ -681,19 +691,47 @@ impl AxleReport {
                 peak_pressure: peak,
                 pressure: points,
             },
-            checks: AxleChecks {
-                residual: inc.residual,
-                equilibrium_error: inc.equilibrium.error,
-                force_balance_error,
-                min_contact_force,
-                max_penetration,
-                passed,
-            },
+            checks,
             validity: LoadedValidity {
                 contact_to_inflation_pressure: ratio,
                 statement,
             },
-            profile,
+            profile: None,
         }
+    }
+
+    /// Adds the loaded fields along the meridian through the patch (inflation plus
+    /// `increment`, the whole loaded increment of `c` from
+    /// [`RoadContact::increment`](crate::core::contact::RoadContact::increment)); the
+    /// checks then cover that solve, every harmonic.
+    pub fn with_profile(
+        mut self,
+        rc: &crate::core::contact::RoadContact,
+        c: &crate::core::contact::Contact,
+        increment: &Solution,
+    ) -> Self {
+        let mesh = &rc.system.mesh;
+        self.checks = AxleChecks::new(rc, c, increment, self.checks.force_balance_error);
+        self.profile = Some(Profile {
+            xi_deg: 0.0,
+            s: mesh.nodes.iter().map(|n| n.s).collect(),
+            r: mesh.nodes.iter().map(|n| n.r).collect(),
+            z: mesh.nodes.iter().map(|n| n.z).collect(),
+            fields: QUANTITIES
+                .iter()
+                .map(|q| {
+                    let a = rc.inflation.profile(q, 0.0);
+                    let b = increment.profile(q, 0.0);
+                    (
+                        q.to_string(),
+                        a.iter().zip(&b).map(|(x, y)| x + y).collect(),
+                    )
+                })
+                .collect(),
+            // Ply stresses of the loaded state need the summed fields; they are
+            // reported for inflation only.
+            plies: Vec::new(),
+        });
+        self
     }
 }

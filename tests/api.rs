@@ -498,6 +498,8 @@ async fn axle_forces_come_from_a_cached_prepared_contact() {
         (Some(95.0), Some("fourier"))
     );
     assert!(first.get("profile").is_none());
+    // A summary solves the axle's harmonics (0 and 1); a profile every one (90 / 2 + 1).
+    assert_eq!(first["checks"]["harmonics_solved"], 2);
 
     // Another load at the same pressure and setup builds nothing.
     let r = s
@@ -519,6 +521,7 @@ async fn axle_forces_come_from_a_cached_prepared_contact() {
     assert!(heavier["deflection"].as_f64() > first["deflection"].as_f64());
     assert!(heavier["patch"]["area"].as_f64() > first["patch"]["area"].as_f64());
     assert_eq!(heavier["profile"]["s"].as_array().unwrap().len(), 31);
+    assert_eq!(heavier["checks"]["harmonics_solved"], 46);
     assert_eq!(
         s.metric("carcass_contact_cache_misses_total", "").await,
         1.0

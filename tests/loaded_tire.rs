@@ -38,18 +38,25 @@ fn build(tire: &Tire, n_phi: usize, n_xi: usize, p: f64, max_deflection: f64) ->
 
 /// Global equilibrium of the loaded tire: the force the tire passes to the axle
 /// (minus the bead reactions) equals the road's contact force within 1e-9 relative,
-/// and the increment passes the residual and equilibrium checks.
+/// and the axle solve, the patch solve and the compliance pass their residual and
+/// equilibrium checks.
 #[test]
 fn axle_force_balances_the_contact_force() {
     let rc = build(&brewer(), 31, 90, 95.0, 1.2);
+    assert!(
+        rc.compliance_residual < 1e-8,
+        "{:e}",
+        rc.compliance_residual
+    );
     for d in [0.3, 1.0] {
         let c = rc.solve(Drive::Deflection(d)).unwrap();
         assert!(
-            c.increment.residual < 1e-8 && c.increment.equilibrium.error < 1e-6,
+            c.axle.residual < 1e-8 && c.axle.equilibrium.error < 1e-6,
             "{:e} {:e}",
-            c.increment.residual,
-            c.increment.equilibrium.error
+            c.axle.residual,
+            c.axle.equilibrium.error
         );
+        assert!(c.contact_residual < 1e-8, "{:e}", c.contact_residual);
         let axle = rc.axle_wrench(&c);
         // The road pushes the tire along -x (toward the axle); the tire passes it on.
         assert!(
@@ -63,6 +70,34 @@ fn axle_force_balances_the_contact_force() {
             "{:?}",
             axle.force
         );
+    }
+}
+
+/// The axle needs harmonics 0 and 1 only: the net force and moment of the bead
+/// reactions from that solve equal those of the whole increment (every harmonic) to
+/// round-off, and the whole increment passes its own checks. Fourier orthogonality:
+/// a rigid motion has no other harmonic, so no other harmonic does work on one.
+#[test]
+fn the_axle_harmonics_carry_the_whole_axle_force() {
+    let rc = build(&brewer(), 31, 90, 95.0, 1.2);
+    let c = rc.solve(Drive::Load(2500.0)).unwrap();
+    let whole = rc.increment(&c).unwrap();
+    assert_eq!(c.axle.displacements.harmonics.len(), 2);
+    assert_eq!(whole.displacements.harmonics.len(), 46);
+    assert!(whole.residual < 1e-8 && whole.equilibrium.error < 1e-6);
+    let (a, b) = (&c.axle.equilibrium, &whole.equilibrium);
+    for (x, y) in [
+        (a.start_bead.force, b.start_bead.force),
+        (a.end_bead.force, b.end_bead.force),
+        (a.start_bead.moment, b.start_bead.moment),
+        (a.end_bead.moment, b.end_bead.moment),
+    ] {
+        for k in 0..3 {
+            assert!(
+                (x[k] - y[k]).abs() <= 1e-10 * c.load * rc.free_radius,
+                "{x:?} vs {y:?}"
+            );
+        }
     }
 }
 
@@ -84,7 +119,7 @@ fn contact_is_unilateral_and_nothing_penetrates() {
     // Every node of the whole tire, inflated plus increment.
     let mesh = &rc.system.mesh;
     let road = rc.free_radius - c.deflection;
-    let inc = c.increment.clone().with_fields(&rc.system);
+    let inc = rc.increment(&c).unwrap();
     for j in 0..mesh.grid.n_xi {
         let xi = mesh.circ.xi(j);
         let (ur0, v0) = (

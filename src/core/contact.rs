@@ -32,7 +32,13 @@
 //!
 //! The contact forces are then applied as a load case to the prestressed system, so
 //! the answer carries the same residual and equilibrium checks as any solve, and the
-//! axle force from the bead reactions balances the contact force to round-off.
+//! axle force from the bead reactions balances the contact force to round-off. The
+//! net force and moment of the bead reactions live in harmonics 0 and 1 alone (the
+//! harmonics decouple, and a rigid motion has no others), so an answer solves just
+//! those two for the axle ([`Contact::axle`]); the whole loaded field, every
+//! harmonic, is one more back-substitution when asked ([`RoadContact::increment`]).
+//! Every answer also carries the residual of its patch solve, and the build the
+//! residual of the compliance solves.
 
 use crate::core::error::{CoreError, Result};
 use crate::core::grid::{Grid, Route};
@@ -104,6 +110,8 @@ pub struct RoadContact {
     pub free_radius: f64,
     /// Deflection the candidate window covers.
     pub max_deflection: f64,
+    /// Largest relative residual `|K q - f| / |f|` of the solves behind the compliance.
+    pub compliance_residual: f64,
     /// Settled patches at a few deflections across the window, to start load-driven
     /// solves near their answer: (deflection, load, patch).
     table: Vec<(f64, f64, Vec<bool>)>,
@@ -143,9 +151,13 @@ pub struct Contact {
     /// Gap of each candidate after loading (zero on the patch).
     pub gaps: Vec<f64>,
     pub iterations: usize,
-    /// The road load as a load case on the prestressed system: displacements from
-    /// the inflated state, reactions, checks.
-    pub increment: Solution,
+    /// `|C_AA lambda_A - (delta - b_A)| / |delta - b_A|`: the residual of the patch
+    /// solve (its gaps closed).
+    pub contact_residual: f64,
+    /// The road load as a load case on the prestressed system, harmonics 0 and 1:
+    /// the bead reactions' net force and moment (the axle's), with the residual and
+    /// equilibrium of that solve. Not the loaded field: see [`RoadContact::increment`].
+    pub axle: Solution,
 }
 
 impl RoadContact {
@@ -236,7 +248,7 @@ impl RoadContact {
                 "no node of the tire comes within reach of the road",
             ));
         }
-        let compliance = compliance(&system, &candidates)?;
+        let (compliance, compliance_residual) = compliance(&system, &candidates)?;
         let mut rc = Self {
             pressure,
             tread_offset,
@@ -246,6 +258,7 @@ impl RoadContact {
             compliance,
             free_radius,
             max_deflection,
+            compliance_residual,
             table: Vec::new(),
         };
         let base = rc.base();
@@ -340,7 +353,11 @@ impl RoadContact {
         }
         let idx: Vec<usize> = (0..active.len()).filter(|&k| active[k]).collect();
         let gaps = self.gaps(&settled.lambda, &idx, delta, &base);
-        let increment = self.apply(&settled.lambda)?;
+        let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+        let closing = norm(&mut idx.iter().map(|&k| delta - base[k]));
+        let contact_residual =
+            norm(&mut idx.iter().map(|&k| gaps[k])) / closing.max(f64::MIN_POSITIVE);
+        let axle = self.apply(&settled.lambda, Some(1))?;
         Ok(Contact {
             load: settled.lambda.iter().sum(),
             deflection: delta,
@@ -349,7 +366,8 @@ impl RoadContact {
             forces: settled.lambda,
             gaps,
             iterations: settled.iterations,
-            increment,
+            contact_residual,
+            axle,
         })
     }
 
@@ -480,8 +498,16 @@ impl RoadContact {
             .any(|(c, a)| *a && (c.x0 - lo) < 1e-9 * self.free_radius)
     }
 
-    /// The road forces `lambda` as a load case on the prestressed system.
-    fn apply(&self, lambda: &[f64]) -> Result<Solution> {
+    /// The whole loaded increment of an answer: its road forces as a load case on the
+    /// prestressed system, every harmonic, with the node fields (displacements from
+    /// the inflated state, strains, resultants) and its own checks.
+    pub fn increment(&self, c: &Contact) -> Result<Solution> {
+        Ok(self.apply(&c.forces, None)?.with_fields(&self.system))
+    }
+
+    /// The road forces `lambda` as a load case on the prestressed system, harmonics up
+    /// to `highest` (all when `None`).
+    fn apply(&self, lambda: &[f64], highest: Option<usize>) -> Result<Solution> {
         let mesh = &self.system.mesh;
         let mut values = Vec::with_capacity(3 * lambda.len());
         for (c, &l) in self.candidates.iter().zip(lambda) {
@@ -490,14 +516,14 @@ impl RoadContact {
             }
         }
         let mut f = Spectrum::zero(mesh.grid.n_xi, mesh.n_dof());
-        f.add_station_values(&values);
+        f.add_station_values(&values, highest.unwrap_or(usize::MAX));
         let q = self.system.solve(&f)?;
         Ok(Solution::checked(&self.system, f, q))
     }
 
     /// Force and moment the tire exerts on the wheel, about the wheel centre, in our axes.
     pub fn axle_wrench(&self, c: &Contact) -> Wrench {
-        let e = &c.increment.equilibrium;
+        let e = &c.axle.equilibrium;
         Wrench {
             force: [0, 1, 2].map(|k| -(e.start_bead.force[k] + e.end_bead.force[k])),
             moment: [0, 1, 2].map(|k| -(e.start_bead.moment[k] + e.end_bead.moment[k])),
@@ -544,8 +570,9 @@ fn half_station_resultants(system: &System, sol: &Solution) -> Vec<[f64; 3]> {
 }
 
 /// Compliance of the candidates from unit radial and circumferential forces at
-/// station 0 of each candidate meridian node, rotated to every station.
-fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
+/// station 0 of each candidate meridian node, rotated to every station, with the
+/// largest relative residual of those solves.
+fn compliance(system: &System, cand: &[Candidate]) -> Result<(Vec<f64>, f64)> {
     let mesh = &system.mesh;
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
     let mut nodes: Vec<usize> = cand.iter().map(|c| c.i).collect();
@@ -553,6 +580,7 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
     nodes.dedup();
     // response[source node][direction] = grid of (U_r, v) at every node and station.
     let mut response: Vec<[Vec<[f64; 2]>; 2]> = Vec::with_capacity(nodes.len());
+    let mut residual: f64 = 0.0;
     for &src in &nodes {
         let mut pair: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
         for (dir, slot) in pair.iter_mut().enumerate() {
@@ -573,7 +601,9 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
             for n in 0..load.n_harmonics() {
                 load.harmonics.insert(n, h.clone());
             }
-            let q = system.solve(&load)?.to_grid();
+            let solved = system.solve(&load)?;
+            let q = solved.to_grid();
+            residual = residual.max(Solution::checked(system, load, solved).residual);
             *slot = (0..n_xi * mesh.grid.n_phi)
                 .map(|k| {
                     let (j, i) = (k / mesh.grid.n_phi, k % mesh.grid.n_phi);
@@ -608,7 +638,7 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<Vec<f64>> {
             c[l * m + k] = -ux;
         }
     }
-    Ok(c)
+    Ok((c, residual))
 }
 
 /// A load-deflection curve at the system's pressure: one answer per load.

@@ -76,10 +76,11 @@ impl Spectrum {
         }
     }
 
-    /// Adds a sparse grid field given as (station, unknown, value): the same as
-    /// [`Spectrum::add_grid`] of a grid holding just these values, at a cost
+    /// Adds harmonics `0 ..= highest` of a sparse grid field given as (station,
+    /// unknown, value): the same as [`Spectrum::add_grid`] of a grid holding just
+    /// these values (all of it when `highest` reaches the last harmonic), at a cost
     /// proportional to their number rather than to the grid's size.
-    pub fn add_station_values(&mut self, values: &[(usize, usize, f64)]) {
+    pub fn add_station_values(&mut self, values: &[(usize, usize, f64)], highest: usize) {
         if values.is_empty() {
             return;
         }
@@ -89,7 +90,10 @@ impl Spectrum {
             .map(|k| Complex64::from_polar(1.0, -std::f64::consts::TAU * k as f64 / n_xi as f64))
             .collect();
         let scale = 1.0 / n_xi as f64;
-        let mut dense = vec![vec![Complex64::default(); n_dof]; self.n_harmonics()];
+        let mut dense = vec![
+            vec![Complex64::default(); n_dof];
+            self.n_harmonics().min(highest.saturating_add(1))
+        ];
         for &(j, p, v) in values {
             let (mut k, v) = (0, v * scale);
             for h in dense.iter_mut() {
@@ -180,7 +184,7 @@ mod tests {
             }
             let (mut a, mut b) = (Spectrum::zero(n_xi, n_dof), Spectrum::zero(n_xi, n_dof));
             a.add_grid(&grid);
-            b.add_station_values(&values);
+            b.add_station_values(&values, usize::MAX);
             assert_eq!(
                 a.harmonics.keys().collect::<Vec<_>>(),
                 b.harmonics.keys().collect::<Vec<_>>()
@@ -190,6 +194,10 @@ mod tests {
                     assert!((x - y).norm() < 1e-14, "harmonic {n}: {x} vs {y}");
                 }
             }
+            let mut low = Spectrum::zero(n_xi, n_dof);
+            low.add_station_values(&values, 1);
+            assert_eq!(low.harmonics.keys().collect::<Vec<_>>(), [&0, &1]);
+            assert_eq!(low.harmonics[&1], b.harmonics[&1]);
         }
     }
 

@@ -25,6 +25,7 @@ use super::tires::TireEntry;
 use super::AppState;
 use crate::core::contact::{Contact, ContactSetup, Drive, RoadContact};
 use crate::core::grid::{Grid, Route};
+use crate::core::solution::Solution;
 use crate::core::CoreError;
 use crate::figures::{loaded_figures, LOADED_FIGURES};
 use crate::report::{AxleReport, Detail};
@@ -263,6 +264,16 @@ impl Loaded {
         rc.solve(self.drive)
             .map_err(|e| solve_error(e, drive_field(self.drive), self.source))
     }
+
+    /// The contact solve and its whole loaded increment (every harmonic, for the
+    /// loaded profile and the figures).
+    fn solve_whole(&self, rc: &RoadContact) -> Result<(Contact, Solution), ApiError> {
+        let contact = self.solve(rc)?;
+        let increment = rc
+            .increment(&contact)
+            .map_err(|e| solve_error(e, drive_field(self.drive), self.source))?;
+        Ok((contact, increment))
+    }
 }
 
 async fn axle(
@@ -283,8 +294,17 @@ async fn axle(
         key,
         prepare,
         "contact_solve",
-        move |rc| l.solve(rc),
-        move |rc, contact| AxleReport::new(rc, &contact, units, detail),
+        move |rc| match detail {
+            Detail::Summary => Ok((l.solve(rc)?, None)),
+            Detail::Profile | Detail::Full => l.solve_whole(rc).map(|(c, inc)| (c, Some(inc))),
+        },
+        move |rc, (contact, increment)| {
+            let report = AxleReport::new(rc, &contact, units);
+            match increment {
+                Some(inc) => report.with_profile(rc, &contact, &inc),
+                None => report,
+            }
+        },
     )
     .await
 }
@@ -361,8 +381,8 @@ pub async fn plot(
     let units = tire.tire.units;
     let prepare = state.contact(&tire, l.pressure, l.setup);
     figure(&state, name, prepare, move |rc| {
-        let contact = l.solve(rc)?;
-        Ok(loaded_figures(rc, &contact, units))
+        let (contact, increment) = l.solve_whole(rc)?;
+        Ok(loaded_figures(rc, &contact, &increment, units))
     })
     .await
 }

@@ -472,7 +472,7 @@ impl Run<'_> {
                 })
                 .map_err(|e| refused(e, &format!("vertical_loads[{k}]"), timings))?;
             let start = Instant::now();
-            reports.push(AxleReport::new(&rc, &contact, tire.units, Detail::Summary));
+            reports.push(AxleReport::new(&rc, &contact, tire.units));
             timings.report_seconds += start.elapsed().as_secs_f64();
             curve.load.push(contact.load);
             curve.deflection.push(contact.deflection);
