@@ -571,7 +571,9 @@ fn half_station_resultants(system: &System, sol: &Solution) -> Vec<[f64; 3]> {
 
 /// Compliance of the candidates from unit radial and circumferential forces at
 /// station 0 of each candidate meridian node, rotated to every station, with the
-/// largest relative residual of those solves.
+/// relative residual of those solves: of their weighted sum (weights in [1, 2),
+/// spread by the golden ratio, so no failing solve cancels out; one bad solve among
+/// `s` shows diluted by at most about `sqrt(s)`), which costs one residual instead of `s`.
 fn compliance(system: &System, cand: &[Candidate]) -> Result<(Vec<f64>, f64)> {
     let mesh = &system.mesh;
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
@@ -580,7 +582,8 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<(Vec<f64>, f64)> {
     nodes.dedup();
     // response[source node][direction] = grid of (U_r, v) at every node and station.
     let mut response: Vec<[Vec<[f64; 2]>; 2]> = Vec::with_capacity(nodes.len());
-    let mut residual: f64 = 0.0;
+    let (mut sum_f, mut sum_q) = (Spectrum::zero(n_xi, nd), Spectrum::zero(n_xi, nd));
+    let mut weight = 0.0f64;
     for &src in &nodes {
         let mut pair: [Vec<[f64; 2]>; 2] = [Vec::new(), Vec::new()];
         for (dir, slot) in pair.iter_mut().enumerate() {
@@ -603,7 +606,9 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<(Vec<f64>, f64)> {
             }
             let solved = system.solve(&load)?;
             let q = solved.to_grid();
-            residual = residual.max(Solution::checked(system, load, solved).residual);
+            weight = (weight + 0.618_033_988_749_895).fract();
+            sum_f.add_scaled(&load, 1.0 + weight);
+            sum_q.add_scaled(&solved, 1.0 + weight);
             *slot = (0..n_xi * mesh.grid.n_phi)
                 .map(|k| {
                     let (j, i) = (k / mesh.grid.n_phi, k % mesh.grid.n_phi);
@@ -638,7 +643,7 @@ fn compliance(system: &System, cand: &[Candidate]) -> Result<(Vec<f64>, f64)> {
             c[l * m + k] = -ux;
         }
     }
-    Ok((c, residual))
+    Ok((c, Solution::checked(system, sum_f, sum_q).residual))
 }
 
 /// A load-deflection curve at the system's pressure: one answer per load.

@@ -117,6 +117,20 @@ impl Spectrum {
         }
     }
 
+    /// Adds `w` times `other`, a field on the same grid.
+    pub fn add_scaled(&mut self, other: &Spectrum, w: f64) {
+        debug_assert_eq!((self.n_xi, self.n_dof), (other.n_xi, other.n_dof));
+        for (&n, h) in &other.harmonics {
+            let mine = self
+                .harmonics
+                .entry(n)
+                .or_insert_with(|| vec![Complex64::default(); h.len()]);
+            for (a, b) in mine.iter_mut().zip(h) {
+                *a += b * w;
+            }
+        }
+    }
+
     /// Synthesises the real field on every station, station-major.
     pub fn to_grid(&self) -> Vec<f64> {
         let (n_xi, n_dof) = (self.n_xi, self.n_dof);
