@@ -9,6 +9,7 @@ use crate::report::{Detail, SolveReport};
 use crate::spec::{RouteSpec, TireSpec};
 use anyhow::{bail, Context};
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -118,6 +119,7 @@ pub fn parse_grid(s: &str) -> anyhow::Result<Grid> {
 const CLI_BUDGET: u64 = 8 << 30;
 
 pub fn run(args: SolveArgs) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
     let Case {
         spec,
         tire,
@@ -137,18 +139,19 @@ pub fn run(args: SolveArgs) -> anyhow::Result<()> {
     let pressure = tire.loads.pressure;
     if args.json {
         let report = SolveReport::new(&system, tire.units, pressure, &sol, detail);
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
     } else {
         let report = SolveReport::new(&system, tire.units, pressure, &sol, Detail::Summary);
-        print!(
+        write!(
+            out,
             "{}",
             table(&spec, &report, t_build.as_secs_f64(), t_solve.as_secs_f64())
-        );
+        )?;
     }
     if let Some(dir) = &args.out {
         write_outputs(dir, &system, &sol, tire.units, pressure)?;
         if !args.json {
-            println!("wrote fields and plots to {}", dir.display());
+            writeln!(out, "wrote fields and plots to {}", dir.display())?;
         }
     }
     Ok(())
@@ -354,6 +357,7 @@ pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
 }
 
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
     use crate::core::contact::{ContactSetup, Drive, RoadContact};
     use crate::report::AxleReport;
     let Case {
@@ -397,20 +401,22 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
             &mut Silent,
         )?;
         let u = tire.units;
-        println!(
+        writeln!(
+            out,
             "vertical stiffness at {load} {}: grid {} x {}",
             u.force(),
             grid.n_phi,
             grid.n_xi
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  {:>14} {:>18} {:>16}",
             format!("pressure [{}]", u.pressure()),
             format!("k [{}/{}]", u.force(), u.length()),
             format!("deflection [{}]", u.length())
-        );
+        )?;
         for (p, k, d) in curve {
-            println!("  {p:>14.2} {k:>18.1} {d:>16.4}");
+            writeln!(out, "  {p:>14.2} {k:>18.1} {d:>16.4}")?;
         }
         return Ok(());
     }
@@ -434,10 +440,11 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
     }
     if args.json {
         let list: Vec<&AxleReport> = reports.iter().map(|(r, _)| r).collect();
-        println!("{}", serde_json::to_string_pretty(&list)?);
+        writeln!(out, "{}", serde_json::to_string_pretty(&list)?)?;
     } else {
         let u = tire.units;
-        println!(
+        writeln!(
+            out,
             "{} at {} {}: grid {} x {}, prestressed factorization and contact window {:.1} ms",
             spec.name.as_deref().unwrap_or("(unnamed tire)"),
             pressure,
@@ -445,8 +452,9 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
             grid.n_phi,
             grid.n_xi,
             1e3 * t_build.as_secs_f64()
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "  {:>10} {:>10} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>6} {:>8}",
             format!("Fz [{}]", u.force()),
             format!("defl [{}]", u.length()),
@@ -458,17 +466,17 @@ pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
             "p/p_infl",
             "nodes",
             "ms"
-        );
+        )?;
         for (r, t) in &reports {
-            println!(
+            writeln!(out,
                 "  {:>10.1} {:>10.4} {:>10.1} {:>10.3} {:>9.3} {:>9.3} {:>9.1} {:>10.2} {:>6} {:>8.2}{}",
                 r.load, r.deflection, r.vertical_stiffness, r.patch.area, r.patch.length, r.patch.width, r.patch.mean_pressure, r.validity.contact_to_inflation_pressure, r.patch.nodes, 1e3 * t.as_secs_f64(),
                 if r.checks.passed { "" } else { "  CHECKS FAILED" }
-            );
+            )?;
         }
-        println!("  axes: {}", crate::report::AXES);
+        writeln!(out, "  axes: {}", crate::report::AXES)?;
         if let Some((r, _)) = reports.last() {
-            println!("  note: {}", r.validity.statement);
+            writeln!(out, "  note: {}", r.validity.statement)?;
         }
     }
     if let (Some(dir), Some(c)) = (&args.out, &last) {

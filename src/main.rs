@@ -1,6 +1,8 @@
 //! The `carcass` command: `solve` or `load` one spec, `serve` the HTTP API, print its `openapi` document.
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
+use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -25,14 +27,30 @@ enum Command {
     Openapi,
 }
 
-fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
         Command::Solve(args) => carcass::cli::run(args),
         Command::Load(args) => carcass::cli::run_load(args),
         Command::Serve(args) => carcass::service::run(args),
-        Command::Openapi => {
-            print!("{}", carcass::service::openapi_yaml());
-            Ok(())
+        Command::Openapi => std::io::stdout()
+            .lock()
+            .write_all(carcass::service::openapi_yaml().as_bytes())
+            .map_err(Into::into),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`carcass load ... | head`): stop quietly, as a filter does.
+        Err(e) if broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("Error: {e:?}");
+            ExitCode::FAILURE
         }
     }
+}
+
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
