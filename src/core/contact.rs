@@ -308,9 +308,9 @@ impl RoadContact {
     /// Solves starting from a nearby answer (the previous point of a sweep), which
     /// usually settles the patch in one or two iterations.
     ///
-    /// Without one, a given load starts from the build-time table: the settled patch
-    /// of the next larger tabulated load, at the deflection interpolated between its
-    /// neighbours; a given deflection starts from the rigid overlap.
+    /// Without one, the solve starts from the build-time table: the settled patch of
+    /// the smallest tabulated load (or deflection) at least the one asked; beyond the
+    /// table, from the rigid overlap.
     pub fn solve_from(&self, drive: Drive, warm: Option<&Contact>) -> Result<Contact> {
         let base = self.base();
         let rigid = |d: f64| -> Vec<bool> { base.iter().map(|b| *b < d).collect() };
@@ -323,7 +323,9 @@ impl RoadContact {
                         format!("must be a positive number, got {d}"),
                     ));
                 }
-                warm_set.unwrap_or_else(|| rigid(d))
+                warm_set
+                    .or_else(|| self.tabulated(|(d1, _, _)| *d1 >= d))
+                    .unwrap_or_else(|| rigid(d))
             }
             Drive::Load(f) => {
                 if !(f.is_finite() && f > 0.0) {
@@ -332,12 +334,9 @@ impl RoadContact {
                         format!("must be a positive number, got {f}"),
                     ));
                 }
-                match warm_set {
-                    Some(set) => set,
-                    None => self
-                        .start_for_load(f)
-                        .unwrap_or_else(|| rigid(0.05 * self.max_deflection)),
-                }
+                warm_set
+                    .or_else(|| self.tabulated(|(_, f1, _)| *f1 >= f))
+                    .unwrap_or_else(|| rigid(0.05 * self.max_deflection))
             }
         };
         let settled = self.active_set(drive, start, &base)?;
@@ -379,11 +378,11 @@ impl RoadContact {
             .collect()
     }
 
-    /// A starting patch for load `f`: the settled patch of the smallest tabulated
-    /// load at least `f` (the iteration sheds the nodes it does not need).
-    fn start_for_load(&self, f: f64) -> Option<Vec<bool>> {
-        let k = self.table.iter().position(|(_, load, _)| *load >= f)?;
-        Some(self.table[k].2.clone())
+    /// The first tabulated patch (in rising deflection and load) that `reaches` the
+    /// state asked: a start just larger than the answer, whose surplus nodes the
+    /// iteration sheds.
+    fn tabulated(&self, reaches: impl Fn(&(f64, f64, Vec<bool>)) -> bool) -> Option<Vec<bool>> {
+        self.table.iter().find(|t| reaches(t)).map(|t| t.2.clone())
     }
 
     /// Gaps of every candidate with forces `lambda` on the patch `idx`.
