@@ -38,8 +38,10 @@ fn build(tire: &Tire, n_phi: usize, n_xi: usize, p: f64, max_deflection: f64) ->
 
 /// Global equilibrium of the loaded tire: the force the tire passes to the axle
 /// (minus the bead reactions) equals the road's contact force within 1e-9 relative,
-/// and the axle solve, the patch solve and the compliance pass their residual and
-/// equilibrium checks.
+/// and the axle solve, the patch solve and the compliance pass their residual
+/// checks. Statics close to round-off (1e-12) once the prestress terms' own net
+/// force and moment (`Equilibrium::prestress`, no force, a small moment) are
+/// counted with the road load and the reactions.
 #[test]
 fn axle_force_balances_the_contact_force() {
     let rc = build(&brewer(), 31, 90, 95.0, 1.2);
@@ -50,11 +52,23 @@ fn axle_force_balances_the_contact_force() {
     );
     for d in [0.3, 1.0] {
         let c = rc.solve(Drive::Deflection(d)).unwrap();
+        let e = &c.axle.equilibrium;
         assert!(
-            c.axle.residual < 1e-8 && c.axle.equilibrium.error < 1e-6,
+            c.axle.residual < 1e-8 && e.error < 1e-12,
             "{:e} {:e}",
             c.axle.residual,
-            c.axle.equilibrium.error
+            e.error
+        );
+        assert!(
+            e.prestress.force.iter().all(|f| f.abs() <= 1e-9 * c.load),
+            "{:?}",
+            e.prestress
+        );
+        let whole = rc.increment(&c).unwrap();
+        assert!(
+            whole.equilibrium.error < 1e-12,
+            "{:e}",
+            whole.equilibrium.error
         );
         assert!(c.contact_residual < 1e-8, "{:e}", c.contact_residual);
         let axle = rc.axle_wrench(&c);
@@ -84,7 +98,7 @@ fn the_axle_harmonics_carry_the_whole_axle_force() {
     let whole = rc.increment(&c).unwrap();
     assert_eq!(c.axle.displacements.harmonics.len(), 2);
     assert_eq!(whole.displacements.harmonics.len(), 46);
-    assert!(whole.residual < 1e-8 && whole.equilibrium.error < 1e-6);
+    assert!(whole.residual < 1e-8 && whole.equilibrium.error < 1e-12);
     let (a, b) = (&c.axle.equilibrium, &whole.equilibrium);
     for (x, y) in [
         (a.start_bead.force, b.start_bead.force),

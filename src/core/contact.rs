@@ -46,6 +46,7 @@ use crate::core::progress::Progress;
 use crate::core::shell::prestress::Prestress;
 use crate::core::shell::{dof, Mesh, Operator};
 use crate::core::solution::{Solution, Wrench};
+use crate::core::solve::band::Band;
 use crate::core::solve::System;
 use crate::core::spectrum::Spectrum;
 use crate::core::tire::{Loads, Tire};
@@ -110,8 +111,11 @@ pub struct RoadContact {
     pub free_radius: f64,
     /// Deflection the candidate window covers.
     pub max_deflection: f64,
-    /// Largest relative residual `|K q - f| / |f|` of the solves behind the compliance.
+    /// Relative residual `|K q - f| / |f|` of the solves behind the compliance.
     pub compliance_residual: f64,
+    /// Harmonics 0 and 1 of the elastic stiffness `K_E`, for the net force and moment
+    /// of the prestress terms `(K - K_E) q` in each answer's equilibrium check.
+    elastic_axle: Vec<Band<Complex64>>,
     /// Settled patches at a few deflections across the window, to start load-driven
     /// solves near their answer: (deflection, load, patch).
     table: Vec<(f64, f64, Vec<bool>)>,
@@ -183,6 +187,7 @@ impl RoadContact {
         }
         let elastic = System::build(tire, grid, Route::Fourier, progress)?;
         let inflation = Solution::solve(&elastic, &Loads::pressure(pressure))?;
+        let elastic_axle = elastic.harmonics.iter().take(2).cloned().collect();
         let n0 = half_station_resultants(&elastic, &inflation);
         let mesh = Mesh::new(tire, grid);
         let op = Operator::prestressed(&mesh, &Prestress { pressure, n0 });
@@ -259,6 +264,7 @@ impl RoadContact {
             free_radius,
             max_deflection,
             compliance_residual,
+            elastic_axle,
             table: Vec::new(),
         };
         let base = rc.base();
@@ -291,6 +297,11 @@ impl RoadContact {
             + spectrum(&self.inflation.reactions);
         self.system.bytes()
             + self.compliance.len() * 8
+            + self
+                .elastic_axle
+                .iter()
+                .map(|b| b.n * (2 * b.kb + 1) * 16)
+                .sum::<usize>()
             + self.table.iter().map(|t| t.2.len()).sum::<usize>()
             + inflation
             + self.candidates.len() * std::mem::size_of::<Candidate>()
@@ -517,7 +528,16 @@ impl RoadContact {
         let mut f = Spectrum::zero(mesh.grid.n_xi, mesh.n_dof());
         f.add_station_values(&values, highest.unwrap_or(usize::MAX));
         let q = self.system.solve(&f)?;
-        Ok(Solution::checked(&self.system, f, q))
+        let mut prestress = Spectrum::zero(f.n_xi, f.n_dof);
+        for (n, ke) in self.elastic_axle.iter().enumerate() {
+            if let Some(qn) = q.harmonics.get(&n) {
+                let (k, e) = (self.system.harmonics[n].mul_vec(qn), ke.mul_vec(qn));
+                prestress
+                    .harmonics
+                    .insert(n, k.iter().zip(&e).map(|(a, b)| a - b).collect());
+            }
+        }
+        Ok(Solution::checked_with(&self.system, f, q, Some(&prestress)))
     }
 
     /// Force and moment the tire exerts on the wheel, about the wheel centre, in our axes.

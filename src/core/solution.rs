@@ -74,6 +74,12 @@ impl Wrench {
             moment: [0, 1, 2].map(|k| self.moment[k] + o.moment[k]),
         }
     }
+    fn scaled(&self, s: f64) -> Wrench {
+        Wrench {
+            force: self.force.map(|x| s * x),
+            moment: self.moment.map(|x| s * x),
+        }
+    }
     fn norms(&self) -> (f64, f64) {
         let n = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         (n(&self.force), n(&self.moment))
@@ -87,6 +93,14 @@ pub struct Equilibrium {
     /// Reactions the supports exert on the shell, per bead.
     pub start_bead: Wrench,
     pub end_bead: Wrench,
+    /// Net force and moment of `(K - K_E) q`, the nodal forces of the stiffness's
+    /// non-elastic part (initial stress, follower pressure) for these displacements:
+    /// zero for an elastic system. The elastic part does no work on a rigid motion,
+    /// so applied load plus reactions balance exactly this. In a prestressed
+    /// increment it is what the inflation pressure and resultants, turned with the
+    /// displaced shell, carry instead of the beads: no net force, and a moment of a
+    /// few 1e-6 of load x radius on the loaded Brewer tire.
+    pub prestress: Wrench,
     /// `max(|F|, |M| / a) / G`: the net force and moment (about the origin, over the
     /// largest arm `a` of the mid-surface) left by applied load plus reactions,
     /// relative to the gross load `G`, the sum of the magnitudes of every nodal force
@@ -183,6 +197,19 @@ impl Solution {
     /// Reactions, residual and equilibrium of displacements `q` under loads `f`,
     /// without the node fields (computed later by [`Solution::with_fields`]).
     pub fn checked(system: &System, f: Spectrum, q: Spectrum) -> Self {
+        Self::checked_with(system, f, q, None)
+    }
+
+    /// As [`Solution::checked`], on a system whose stiffness has a non-elastic part:
+    /// `prestress` holds its nodal forces `(K - K_E) q` (harmonics 0 and 1 suffice,
+    /// the only ones with a net force or moment), balanced in the equilibrium check
+    /// with the applied load and the reactions.
+    pub fn checked_with(
+        system: &System,
+        f: Spectrum,
+        q: Spectrum,
+        prestress: Option<&Spectrum>,
+    ) -> Self {
         let mesh = &system.mesh;
         let nd = mesh.n_dof();
         let mut fixed_mask = vec![false; nd];
@@ -229,7 +256,13 @@ impl Solution {
         let applied = wrench(mesh, &f, &|_| true);
         let start_bead = wrench(mesh, &reactions, &start_mask);
         let end_bead = wrench(mesh, &reactions, &end_mask);
-        let total = applied.add(&start_bead).add(&end_bead);
+        let prestress = prestress
+            .map(|s| wrench(mesh, s, &|_| true))
+            .unwrap_or_default();
+        let total = applied
+            .add(&start_bead)
+            .add(&end_bead)
+            .add(&prestress.scaled(-1.0));
         let (tf, tm) = total.norms();
         let arm = mesh
             .nodes
@@ -253,6 +286,7 @@ impl Solution {
                 applied,
                 start_bead,
                 end_bead,
+                prestress,
                 error,
             },
             fields,
