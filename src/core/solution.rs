@@ -306,9 +306,7 @@ impl Solution {
     /// Quantity `name` along the meridian at angle `xi`.
     pub fn profile(&self, name: &str, xi: f64) -> Vec<f64> {
         let (k, n) = (quantity(name), self.n_phi());
-        (0..n)
-            .map(|i| self.fields.value_at(k * n + i, xi))
-            .collect()
+        self.fields.values_at(k * n..(k + 1) * n, xi)
     }
 
     /// Every quantity on the whole grid: `grid[j][k * n_phi + i]`.

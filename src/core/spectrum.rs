@@ -166,6 +166,24 @@ impl Spectrum {
         out
     }
 
+    /// Values of the components `ps` at angle `xi`, the phases `e^{i n xi}` computed
+    /// once for all of them (see [`Spectrum::value_at`]).
+    pub fn values_at(&self, ps: std::ops::Range<usize>, xi: f64) -> Vec<f64> {
+        let phases: Vec<Complex64> = self
+            .harmonics
+            .keys()
+            .map(|&n| self.weight(n) * Complex64::from_polar(1.0, n as f64 * xi))
+            .collect();
+        ps.map(|p| {
+            self.harmonics
+                .values()
+                .zip(&phases)
+                .map(|(h, e)| (h[p] * e).re)
+                .sum()
+        })
+        .collect()
+    }
+
     /// Value of component `p` at angle `xi` (any angle, trigonometric interpolation).
     pub fn value_at(&self, p: usize, xi: f64) -> f64 {
         self.harmonics
@@ -232,6 +250,10 @@ mod tests {
             // value_at agrees with the synthesis at the stations.
             let xi = 2.0 * std::f64::consts::PI * 3.0 / n_xi as f64;
             assert!((s.value_at(1, xi) - grid[3 * n_dof + 1]).abs() < 1e-12);
+            let all = s.values_at(0..n_dof, 0.7);
+            for (p, v) in all.iter().enumerate() {
+                assert!((v - s.value_at(p, 0.7)).abs() < 1e-12);
+            }
         }
     }
 }
