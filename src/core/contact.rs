@@ -116,8 +116,8 @@ pub struct RoadContact {
     /// Harmonics 0 and 1 of the elastic stiffness `K_E`, for the net force and moment
     /// of the prestress terms `(K - K_E) q` in each answer's equilibrium check.
     elastic_axle: Vec<Band<Complex64>>,
-    /// Settled patches at a few deflections across the window, to start load-driven
-    /// solves near their answer: (deflection, load, patch).
+    /// Settled patches every 5% of the window, to start solves near their answer:
+    /// (deflection, load, patch).
     table: Vec<(f64, f64, Vec<bool>)>,
 }
 
@@ -481,12 +481,10 @@ impl RoadContact {
             Drive::Load(f) => (f + sum_x) / stiffness,
             Drive::Deflection(d) => d,
         };
-        if !(delta.is_finite() && stiffness.is_finite() && stiffness > 0.0) {
-            return Err(CoreError::Singular {
-                harmonic: 0,
-                pivot: 0,
-                size: 0.0,
-            });
+        if !(sum_x.is_finite() && delta.is_finite() && stiffness.is_finite() && stiffness > 0.0) {
+            return Err(CoreError::Factorization(format!(
+                "contact: the compliance of a trial patch of {na} nodes is singular or not positive"
+            )));
         }
         let mut lambda = vec![0.0; m];
         for (r, &k) in idx.iter().enumerate() {
