@@ -357,9 +357,9 @@ pub fn default_window(tire: &crate::core::tire::Tire) -> f64 {
 }
 
 pub fn run_load(args: LoadArgs) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
     use crate::core::contact::{ContactSetup, Drive, RoadContact};
     use crate::report::AxleReport;
+    let mut out = std::io::stdout().lock();
     let Case {
         spec,
         tire,
