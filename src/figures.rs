@@ -205,14 +205,13 @@ pub fn loaded_figures(
         outline: Vec::new(),
         equal_aspect: true,
     };
-    let inc = increment;
     let r: Vec<f64> = mesh.nodes.iter().map(|n| n.r).collect();
     let z: Vec<f64> = mesh.nodes.iter().map(|n| n.z).collect();
     let (ur0, uz0) = (
         rc.inflation.profile("u_r", 0.0),
         rc.inflation.profile("u_z", 0.0),
     );
-    let (ur1, uz1) = (inc.profile("u_r", 0.0), inc.profile("u_z", 0.0));
+    let (ur1, uz1) = (increment.profile("u_r", 0.0), increment.profile("u_z", 0.0));
     let add = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x + y).collect::<Vec<f64>>();
     let (ri, zi) = (add(&r, &ur0), add(&z, &uz0));
     let (rl, zl) = (add(&ri, &ur1), add(&zi, &uz1));
