@@ -10,6 +10,7 @@
 //! other's rows.
 
 use carcass::report::Detail;
+use carcass::service::error::Problem;
 use carcass::service::store::pg::PgStore;
 use carcass::service::store::sqlite::{SqliteKeys, SqliteStore};
 use carcass::service::store::{
@@ -151,6 +152,47 @@ async fn open(backend: Backend, test: &str, options: StoreOptions) -> Fixture {
     }
 }
 
+/// The replica that carries on after the one `f` holds stops beating. On PostgreSQL,
+/// a second replica on the same schema, `f`'s store kept and returned: a replica
+/// paused or cut off past its lease, which may wake up and try to write. On SQLite,
+/// whose file one process holds at a time, the next process on the same data
+/// directory, `f`'s store closed first: the process died.
+async fn successor(f: Fixture, options: StoreOptions) -> (Fixture, Option<Arc<dyn JobStore>>) {
+    let Fixture {
+        tires,
+        jobs,
+        keys,
+        _schema,
+        _dir,
+    } = f;
+    match (_schema, _dir) {
+        (Some(schema), _) => {
+            let store = Arc::new(schema.store(options).await);
+            let next = Fixture {
+                keys: store.clone(),
+                tires: store.clone(),
+                jobs: store,
+                _schema: Some(schema),
+                _dir: None,
+            };
+            (next, Some(jobs))
+        }
+        (None, Some(dir)) => {
+            drop((tires, jobs, keys));
+            let store = Arc::new(SqliteStore::open(dir.path(), options).unwrap());
+            let next = Fixture {
+                keys: Arc::new(SqliteKeys::open(dir.path()).unwrap()),
+                tires: store.clone(),
+                jobs: store,
+                _schema: None,
+                _dir: Some(dir),
+            };
+            (next, None)
+        }
+        (None, None) => unreachable!("a fixture holds a schema or a directory"),
+    }
+}
+
 fn options() -> StoreOptions {
     StoreOptions::new("replica-a")
 }
@@ -187,6 +229,29 @@ fn succeeded(report_json: &str) -> Outcome {
             build_seconds: 1.5,
             ..StageTimings::default()
         },
+    }
+}
+
+/// Attempt `attempt` of job `id` finishes with `report`, which is then its result.
+async fn succeeds_with(jobs: &dyn JobStore, id: &str, attempt: u32, report: &str) {
+    assert_eq!(
+        jobs.finish(id.into(), attempt, succeeded(report))
+            .await
+            .unwrap(),
+        Some(JobState::Succeeded)
+    );
+    assert_eq!(
+        jobs.result(id.into()).await.unwrap().as_deref(),
+        Some(report)
+    );
+}
+
+/// A progress report a third of the way through `stage`.
+fn progress(stage: &str) -> JobProgress {
+    JobProgress {
+        stage: stage.into(),
+        done: 1,
+        total: 3,
     }
 }
 
@@ -386,14 +451,9 @@ async fn an_expired_lease_is_requeued_and_its_old_attempt_can_write_nothing(back
         ("x", 2)
     );
     // The first worker wakes up: it hears it lost the job and can overwrite nothing.
-    let progress = JobProgress {
-        stage: "stale".into(),
-        done: 1,
-        total: 1,
-    };
     assert_eq!(
         f.jobs
-            .heartbeat("x".into(), 1, Some(progress))
+            .heartbeat("x".into(), 1, Some(progress("stale")))
             .await
             .unwrap(),
         Beat::Lost
@@ -411,17 +471,7 @@ async fn an_expired_lease_is_requeued_and_its_old_attempt_can_write_nothing(back
         (x.state, x.attempts, x.progress),
         (JobState::Running, 2, None)
     );
-    assert_eq!(
-        f.jobs
-            .finish("x".into(), 2, succeeded("{\"run\":2}"))
-            .await
-            .unwrap(),
-        Some(JobState::Succeeded)
-    );
-    assert_eq!(
-        f.jobs.result("x".into()).await.unwrap().as_deref(),
-        Some("{\"run\":2}")
-    );
+    succeeds_with(f.jobs.as_ref(), "x", 2, "{\"run\":2}").await;
 }
 
 async fn a_job_interrupted_too_often_fails_instead_of_looping(backend: Backend) {
@@ -580,6 +630,171 @@ async fn keys_are_stored_by_hash_revoked_once_and_jobs_listed_by_submitter(backe
     assert_eq!(claimed.record.summary.submitted_by.as_deref(), Some("k1"));
 }
 
+/// A worker of this process stalled past its lease (its heartbeats starved) while the
+/// upkeep requeued its job: until another attempt claims it, the job is queued under
+/// the stale attempt's number, and the fence still refuses that attempt's every write.
+async fn a_lost_attempt_writes_nothing_while_its_job_waits_requeued(backend: Backend) {
+    let f = open(backend, "requeued", short_lease()).await;
+    f.jobs.submit(job("x"), 9).await.unwrap();
+    assert_eq!(f.jobs.claim().await.unwrap().unwrap().record.attempts, 1);
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    assert_eq!(f.jobs.recover(3).await.unwrap().requeued, 1);
+    assert_eq!(
+        f.jobs
+            .heartbeat("x".into(), 1, Some(progress("stale")))
+            .await
+            .unwrap(),
+        Beat::Lost
+    );
+    let failed = Outcome::Failed {
+        error: Problem {
+            kind: "urn:carcass:problem:internal".into(),
+            title: "Internal error".into(),
+            status: 500,
+            detail: "stale".into(),
+            field: None,
+        },
+        timings: None,
+    };
+    for outcome in [succeeded("{\"run\":1}"), failed, Outcome::Cancelled] {
+        assert_eq!(f.jobs.finish("x".into(), 1, outcome).await.unwrap(), None);
+    }
+    f.jobs.release("x".into(), 1).await.unwrap();
+    let x = f.jobs.job("x".into()).await.unwrap().unwrap();
+    assert_eq!(
+        (x.state, x.attempts, x.progress, x.finished_ms, x.error),
+        (JobState::Queued, 1, None, None, None)
+    );
+    assert_eq!(f.jobs.result("x".into()).await.unwrap(), None);
+    assert_eq!(
+        f.jobs.counts().await.unwrap(),
+        QueueCounts {
+            queued: 1,
+            running: 0
+        }
+    );
+    assert_eq!(f.jobs.claim().await.unwrap().unwrap().record.attempts, 2);
+}
+
+/// A replica stops beating with a job running (killed, or paused past its lease);
+/// the next one requeues it and runs it as a new attempt. The stopped replica, if it
+/// wakes up (PostgreSQL: it was paused), hears that it lost the job and can write
+/// nothing to it, before the new attempt claims it or after.
+async fn a_job_of_a_replica_that_stopped_runs_again_on_the_next(backend: Backend) {
+    let f = open(backend, "takeover", short_lease()).await;
+    f.jobs.submit(job("x"), 9).await.unwrap();
+    f.jobs.submit(job("y"), 9).await.unwrap();
+    assert_eq!(f.jobs.claim().await.unwrap().unwrap().record.id, "x");
+    assert_eq!(
+        f.jobs
+            .heartbeat("x".into(), 1, Some(progress("sparse LU")))
+            .await
+            .unwrap(),
+        Beat::Go
+    );
+    let (b, a) = successor(
+        f,
+        StoreOptions {
+            owner: "replica-b".into(),
+            ..short_lease()
+        },
+    )
+    .await;
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    assert_eq!(
+        b.jobs.recover(3).await.unwrap(),
+        Recovered {
+            requeued: 1,
+            failed: 0,
+            cancelled: 0
+        }
+    );
+    if let Some(a) = &a {
+        assert_eq!(
+            a.heartbeat("x".into(), 1, Some(progress("sparse LU")))
+                .await
+                .unwrap(),
+            Beat::Lost
+        );
+        assert_eq!(
+            a.finish("x".into(), 1, succeeded("{\"by\":\"a\"}"))
+                .await
+                .unwrap(),
+            None
+        );
+        a.release("x".into(), 1).await.unwrap();
+    }
+    let x = b.jobs.job("x".into()).await.unwrap().unwrap();
+    assert_eq!(
+        (x.state, x.attempts, x.progress),
+        (JobState::Queued, 1, None)
+    );
+    let taken = b.jobs.claim().await.unwrap().unwrap();
+    assert_eq!((taken.record.id.as_str(), taken.record.attempts), ("x", 2));
+    if let Some(a) = &a {
+        assert_eq!(a.heartbeat("x".into(), 1, None).await.unwrap(), Beat::Lost);
+        assert_eq!(
+            a.finish("x".into(), 1, Outcome::Cancelled).await.unwrap(),
+            None
+        );
+        a.release("x".into(), 1).await.unwrap();
+    }
+    assert_eq!(
+        b.jobs.heartbeat("x".into(), 2, None).await.unwrap(),
+        Beat::Go
+    );
+    succeeds_with(b.jobs.as_ref(), "x", 2, "{\"by\":\"b\"}").await;
+    let y = b.jobs.job("y".into()).await.unwrap().unwrap();
+    assert_eq!((y.state, y.attempts), (JobState::Queued, 0), "untouched");
+}
+
+/// A cancel sent to the next replica while the job's own replica has stopped: the
+/// stopped replica hears it at its next heartbeat if it comes back (PostgreSQL); if
+/// it never finishes the job, the next replica's recovery ends it cancelled instead
+/// of running it again.
+async fn a_cancel_sent_to_the_next_replica_ends_a_stopped_ones_job(backend: Backend) {
+    let f = open(backend, "cancelnext", short_lease()).await;
+    f.jobs.submit(job("x"), 9).await.unwrap();
+    f.jobs.claim().await.unwrap().unwrap();
+    let (b, a) = successor(
+        f,
+        StoreOptions {
+            owner: "replica-b".into(),
+            ..short_lease()
+        },
+    )
+    .await;
+    assert!(matches!(
+        b.jobs.cancel("x".into()).await.unwrap(),
+        CancelResult::Requested(j) if j.state == JobState::Running && j.cancel_requested
+    ));
+    if let Some(a) = &a {
+        assert_eq!(
+            a.heartbeat("x".into(), 1, None).await.unwrap(),
+            Beat::Cancel
+        );
+    }
+    // The worker on a stops before it writes its cancelled outcome.
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    assert_eq!(
+        b.jobs.recover(3).await.unwrap(),
+        Recovered {
+            requeued: 0,
+            failed: 0,
+            cancelled: 1
+        }
+    );
+    let x = b.jobs.job("x".into()).await.unwrap().unwrap();
+    assert_eq!((x.state, x.attempts), (JobState::Cancelled, 1));
+    assert!(b.jobs.claim().await.unwrap().is_none(), "not run again");
+    if let Some(a) = &a {
+        assert_eq!(
+            a.finish("x".into(), 1, Outcome::Cancelled).await.unwrap(),
+            None
+        );
+    }
+}
+
 macro_rules! on_both_backends {
     ($($test:ident),* $(,)?) => {
         mod sqlite {
@@ -610,6 +825,9 @@ on_both_backends!(
     a_cancel_reaches_the_running_worker_through_its_heartbeat,
     results_are_stored_compressed_and_one_over_the_limit_fails_its_job,
     keys_are_stored_by_hash_revoked_once_and_jobs_listed_by_submitter,
+    a_lost_attempt_writes_nothing_while_its_job_waits_requeued,
+    a_job_of_a_replica_that_stopped_runs_again_on_the_next,
+    a_cancel_sent_to_the_next_replica_ends_a_stopped_ones_job,
 );
 
 // ---- Many replicas on one PostgreSQL ----
