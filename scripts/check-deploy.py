@@ -72,6 +72,14 @@ check("map $uri $tire" in snippet["data"]["http-snippet"], "ingress-nginx snippe
 nginx = (ROOT / "deploy/nginx/carcass.conf").read_text()
 check("hash $tire consistent;" in nginx, "nginx: consistent hashing on the tire")
 check(nginx.count("server carcass-") == 3, "nginx: three replicas")
+# A replica's 503 (the shared database down, its backlog full) is passed on: retried,
+# it would count as a failure, and an outage of the database would mark every
+# replica failed (nginx's own 502, "no live upstreams").
+next_upstream = re.search(r"^\s*proxy_next_upstream ([^;]*);", nginx, re.M)
+check(next_upstream is not None and "http_503" not in next_upstream.group(1),
+      "nginx: a replica's 503 is not retried")
+check("proxy-next-upstream" not in " ".join(ingress["metadata"]["annotations"]),
+      "ingress: the default proxy-next-upstream (error timeout), a replica's 503 not retried")
 
 (compose,) = load("deploy/compose/compose.yaml")
 services = compose["services"]
