@@ -37,7 +37,7 @@ info:
     - `urn:carcass:problem:unauthorized` (401): API keys are on and the request sent none, or one not known or revoked
     - `urn:carcass:problem:forbidden` (403): the API key's scopes do not include the one the request needs
     - `urn:carcass:problem:queue-full` (429): the job queue is full; with Retry-After
-    - `urn:carcass:problem:rate-limited` (429): the API key's rate limit is spent; with Retry-After
+    - `urn:carcass:problem:rate-limited` (429): the API key's rate limit, or the client address's allowance of failed authentications, is spent; with Retry-After
     - `urn:carcass:problem:internal` (500): a failure of the service; the cause is logged
     - `urn:carcass:problem:interrupted` (500): a job's error after the service stopped during each attempt
     - `urn:carcass:problem:overloaded` (503): every solver slot and the backlog are taken; with Retry-After
@@ -1993,6 +1993,13 @@ components:
           $ref: '#/components/schemas/RouteSpec'
         state:
           $ref: '#/components/schemas/JobState'
+        submitted_by:
+          type:
+          - string
+          - 'null'
+          description: |-
+            The id of the API key that submitted the job (as `carcass keys list` shows it;
+            never its token); absent when the service ran with keys off.
         timings:
           $ref: '#/components/schemas/JobTimings'
         tire_id:

@@ -16,6 +16,7 @@
 //! store every second, so a key created or revoked by the command (on any replica's
 //! store) counts within about a second.
 
+use super::connections::PeerAddr;
 use super::error::ApiError;
 use super::store::{KeyRecord, KeyStore};
 use super::AppState;
@@ -209,19 +210,94 @@ pub struct RateLimit {
     pub burst: u32,
 }
 
+/// Buckets beyond which those full again are forgotten (a full bucket is the same
+/// as none), so that requests from ever new addresses cannot grow the map without end.
+const BUCKETS_KEPT: usize = 4096;
+
+/// A token bucket for each of many holders.
+struct Buckets<K> {
+    limit: RateLimit,
+    by_holder: Mutex<HashMap<K, Bucket>>,
+}
+
+impl<K: std::hash::Hash + Eq + Clone> Buckets<K> {
+    fn new(limit: RateLimit) -> Self {
+        Self {
+            limit,
+            by_holder: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// Takes one token from `holder`'s bucket (`take`), or only looks; either way
+    /// says how long until one is there when there is none.
+    fn draw(&self, holder: &K, take: bool) -> Result<(), Duration> {
+        let RateLimit { rate, burst } = self.limit;
+        let full = f64::from(burst);
+        let now = Instant::now();
+        let mut map = self.by_holder.lock().unwrap_or_else(|e| e.into_inner());
+        let refill = |b: &mut Bucket| {
+            let elapsed = now.duration_since(b.at).as_secs_f64();
+            b.tokens = (b.tokens + elapsed * rate).min(full);
+            b.at = now;
+        };
+        if !map.contains_key(holder) {
+            if !take {
+                return Ok(());
+            }
+            if map.len() >= BUCKETS_KEPT {
+                map.retain(|_, b| {
+                    refill(b);
+                    b.tokens < full
+                });
+            }
+        }
+        let b = map.entry(holder.clone()).or_insert(Bucket {
+            tokens: full,
+            at: now,
+        });
+        refill(b);
+        if b.tokens >= 1.0 {
+            if take {
+                b.tokens -= 1.0;
+            }
+            Ok(())
+        } else {
+            Err(Duration::from_secs_f64((1.0 - b.tokens) / rate))
+        }
+    }
+}
+
+/// Where failed authentications are counted: a client's address, an IPv6 one by
+/// its /64 (what one host is usually given), or one bucket for requests whose
+/// address is not known.
+fn client_of(req: &Request) -> Option<std::net::IpAddr> {
+    use std::net::{IpAddr, Ipv6Addr};
+    let ip = req.extensions().get::<PeerAddr>()?.0.ip();
+    Some(match ip {
+        IpAddr::V6(v6) => match v6.to_ipv4_mapped() {
+            Some(v4) => IpAddr::V4(v4),
+            None => IpAddr::V6(Ipv6Addr::from_bits(v6.to_bits() & !0u128 >> 64 << 64)),
+        },
+        v4 => v4,
+    })
+}
+
 /// The keys in force, by token hash, and their buckets.
 pub struct Keys {
     by_hash: RwLock<HashMap<String, Arc<Key>>>,
-    buckets: Mutex<HashMap<String, Bucket>>,
-    limit: RateLimit,
+    /// Requests of each key.
+    buckets: Buckets<String>,
+    /// Failed authentications of each client address.
+    failures: Buckets<Option<std::net::IpAddr>>,
 }
 
 impl Keys {
-    pub fn new(limit: RateLimit) -> Self {
+    /// `limit` per key, `failures` per client address.
+    pub fn new(limit: RateLimit, failures: RateLimit) -> Self {
         Self {
             by_hash: RwLock::new(HashMap::new()),
-            buckets: Mutex::new(HashMap::new()),
-            limit,
+            buckets: Buckets::new(limit),
+            failures: Buckets::new(failures),
         }
     }
 
@@ -247,26 +323,6 @@ impl Keys {
             .get(&hash)
             .cloned()
     }
-
-    /// Takes one request from `key`'s bucket, or says how long until one is there.
-    fn take(&self, key: &str) -> Result<(), Duration> {
-        let RateLimit { rate, burst } = self.limit;
-        let now = Instant::now();
-        let mut buckets = self.buckets.lock().unwrap_or_else(|e| e.into_inner());
-        let b = buckets.entry(key.to_owned()).or_insert(Bucket {
-            tokens: f64::from(burst),
-            at: now,
-        });
-        let elapsed = now.duration_since(b.at).as_secs_f64();
-        b.tokens = (b.tokens + elapsed * rate).min(f64::from(burst));
-        b.at = now;
-        if b.tokens >= 1.0 {
-            b.tokens -= 1.0;
-            Ok(())
-        } else {
-            Err(Duration::from_secs_f64((1.0 - b.tokens) / rate))
-        }
-    }
 }
 
 /// The bearer token of a request, if it sent one.
@@ -291,7 +347,7 @@ pub async fn authorize(State(state): State<AppState>, mut req: Request, next: Ne
     let needed = required_scope(&method, &route);
     let decided = match (&state.keys, needed) {
         (None, _) | (_, None) => Ok(Caller(None)),
-        (Some(keys), Some(scope)) => admit(keys, bearer(&req), scope),
+        (Some(keys), Some(scope)) => admit(keys, client_of(&req), bearer(&req), scope),
     };
     let (caller_id, response) = match decided {
         Ok(caller) => {
@@ -315,16 +371,24 @@ pub async fn authorize(State(state): State<AppState>, mut req: Request, next: Ne
 }
 
 /// The caller of a request with keys on, or the refusal (with the key's id, when known).
+///
+/// A client address out of failed authentications is refused before its token is
+/// looked at, whatever it sends: were a key in force let through, the answers would
+/// tell a guessed token from a wrong one at the full request rate.
 fn admit(
     keys: &Keys,
+    client: Option<std::net::IpAddr>,
     token: Option<&str>,
     scope: Scope,
 ) -> Result<Caller, (Option<String>, Box<ApiError>)> {
-    let Some(token) = token else {
-        return Err((None, Box::new(ApiError::unauthorized(false))));
-    };
-    let Some(key) = keys.find(token) else {
-        return Err((None, Box::new(ApiError::unauthorized(true))));
+    if let Err(wait) = keys.failures.draw(&client, false) {
+        return Err((None, Box::new(ApiError::auth_failures_limited(wait))));
+    }
+    let key = token.and_then(|t| keys.find(t));
+    let Some(key) = key else {
+        // This failure is counted; the next request waits when it was the last allowed.
+        let _ = keys.failures.draw(&client, true);
+        return Err((None, Box::new(ApiError::unauthorized(token.is_some()))));
     };
     let id = Some(key.id.clone());
     if !key.has(scope) {
@@ -333,7 +397,7 @@ fn admit(
             Box::new(ApiError::forbidden(scope.as_str(), &key.scopes)),
         ));
     }
-    if let Err(wait) = keys.take(&key.id) {
+    if let Err(wait) = keys.buckets.draw(&key.id, true) {
         return Err((id, Box::new(ApiError::rate_limited(wait))));
     }
     Ok(Caller(Some(key)))

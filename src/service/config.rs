@@ -26,6 +26,8 @@ const DEFAULT_KEEP_ALIVE_TIMEOUT: DurationArg = DurationArg(Duration::from_secs(
 const DEFAULT_MAX_CONNECTIONS: usize = 4096;
 const DEFAULT_RATE_LIMIT: f64 = 20.0;
 const DEFAULT_RATE_BURST: u32 = 40;
+const DEFAULT_AUTH_FAILURE_RATE: f64 = 1.0;
+const DEFAULT_AUTH_FAILURE_BURST: u32 = 10;
 const DEFAULT_JOB_LEASE: DurationArg = DurationArg(crate::service::store::DEFAULT_LEASE);
 const DEFAULT_JOB_RESULT_LIMIT_MIB: usize = crate::service::store::DEFAULT_RESULT_LIMIT_BYTES >> 20;
 
@@ -250,6 +252,14 @@ pub struct ServeArgs {
     /// Requests each API key may make at once after a pause (the bucket's size).
     #[arg(long, env = "CARCASS_RATE_BURST", default_value_t = DEFAULT_RATE_BURST, value_parser = clap::value_parser!(u32).range(1..))]
     pub rate_burst: u32,
+    /// Failed authentications (no key, or one not in force) a second each client
+    /// address may make, sustained, with keys on; past them every request of that
+    /// address is a 429 until its bucket refills, whatever key it sends.
+    #[arg(long, env = "CARCASS_AUTH_FAILURE_RATE", default_value_t = DEFAULT_AUTH_FAILURE_RATE, value_parser = positive_rate)]
+    pub auth_failure_rate: f64,
+    /// Failed authentications each client address may make at once (the bucket's size).
+    #[arg(long, env = "CARCASS_AUTH_FAILURE_BURST", default_value_t = DEFAULT_AUTH_FAILURE_BURST, value_parser = clap::value_parser!(u32).range(1..))]
+    pub auth_failure_burst: u32,
     /// Log format; the filter comes from RUST_LOG (default "info").
     #[arg(long, env = "CARCASS_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -332,6 +342,9 @@ pub struct Settings {
     /// Each key's token bucket: requests a second, and its size.
     pub rate_limit: f64,
     pub rate_burst: u32,
+    /// Each client address's token bucket of failed authentications.
+    pub auth_failure_rate: f64,
+    pub auth_failure_burst: u32,
 }
 
 fn cores() -> usize {
@@ -371,6 +384,8 @@ impl Default for Settings {
             insecure_no_auth: false,
             rate_limit: DEFAULT_RATE_LIMIT,
             rate_burst: DEFAULT_RATE_BURST,
+            auth_failure_rate: DEFAULT_AUTH_FAILURE_RATE,
+            auth_failure_burst: DEFAULT_AUTH_FAILURE_BURST,
         }
     }
 }
@@ -421,6 +436,8 @@ impl From<&ServeArgs> for Settings {
             insecure_no_auth: a.insecure_no_auth,
             rate_limit: a.rate_limit,
             rate_burst: a.rate_burst,
+            auth_failure_rate: a.auth_failure_rate,
+            auth_failure_burst: a.auth_failure_burst,
         }
     }
 }

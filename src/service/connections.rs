@@ -34,6 +34,7 @@ use hyper_util::rt::TokioIo;
 use std::convert::Infallible;
 use std::future::Future;
 use std::io;
+use std::net::SocketAddr;
 use std::pin::{pin, Pin};
 use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll};
@@ -243,11 +244,16 @@ impl AsyncWrite for Watched {
     }
 }
 
+/// The address a request's connection came from, in the request's extensions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PeerAddr(pub SocketAddr);
+
 /// The router as one connection's hyper service, marking each request in flight.
 #[derive(Clone)]
 struct Service {
     router: Router,
     activity: Arc<Activity>,
+    peer: Option<SocketAddr>,
 }
 
 impl hyper::service::Service<hyper::Request<Incoming>> for Service {
@@ -258,8 +264,12 @@ impl hyper::service::Service<hyper::Request<Incoming>> for Service {
     fn call(&self, req: hyper::Request<Incoming>) -> Self::Future {
         let guard = InFlight::start(&self.activity);
         let mut router = self.router.clone();
+        let peer = self.peer;
         Box::pin(async move {
-            let req: Request = req.map(Body::new);
+            let mut req: Request = req.map(Body::new);
+            if let Some(peer) = peer {
+                req.extensions_mut().insert(PeerAddr(peer));
+            }
             let response = tower::Service::call(&mut router, req).await?;
             Ok(response.map(|body| {
                 Body::new(body.map_frame(move |frame| {
@@ -285,6 +295,7 @@ async fn connection(
     let service = Service {
         router,
         activity: Arc::clone(&activity),
+        peer: stream.peer_addr().ok(),
     };
     let io = TokioIo::new(Watched {
         io: stream,

@@ -60,7 +60,7 @@ pub const PROBLEM_TYPES: &[(&str, u16, &str)] = &[
     (
         "rate-limited",
         429,
-        "the API key's rate limit is spent; with Retry-After",
+        "the API key's rate limit, or the client address's allowance of failed authentications, is spent; with Retry-After",
     ),
     ("internal", 500, "a failure of the service; the cause is logged"),
     ("interrupted", 500, "a job's error after the service stopped during each attempt"),
@@ -268,6 +268,19 @@ impl ApiError {
             "rate-limited",
             "Rate limit reached",
             "this API key has sent more requests than its rate limit; retry after Retry-After",
+        );
+        e.retry_after_s = Some(wait.as_secs_f64().ceil().max(1.0) as u64);
+        e
+    }
+
+    /// Too many failed authentications from the client's address.
+    pub fn auth_failures_limited(wait: std::time::Duration) -> Self {
+        let mut e = Self::new(
+            StatusCode::TOO_MANY_REQUESTS,
+            "rate-limited",
+            "Rate limit reached",
+            "too many requests without a valid API key from this address; every request \
+             from it is refused until Retry-After",
         );
         e.retry_after_s = Some(wait.as_secs_f64().ceil().max(1.0) as u64);
         e

@@ -92,10 +92,16 @@ impl AppState {
         let keys = match settings.api_keys {
             false => None,
             true => {
-                let keys = Keys::new(RateLimit {
-                    rate: settings.rate_limit,
-                    burst: settings.rate_burst,
-                });
+                let keys = Keys::new(
+                    RateLimit {
+                        rate: settings.rate_limit,
+                        burst: settings.rate_burst,
+                    },
+                    RateLimit {
+                        rate: settings.auth_failure_rate,
+                        burst: settings.auth_failure_burst,
+                    },
+                );
                 let n = keys.refresh(&*key_store).await?;
                 if n == 0 {
                     tracing::warn!(

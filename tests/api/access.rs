@@ -247,11 +247,22 @@ async fn keys_scopes_and_each_keys_own_jobs() {
         "not-found",
     )
     .await;
-    assert_eq!(
-        get_as(&s, &format!("/v1/jobs/{alices}"), &alice)
-            .await
-            .status(),
-        StatusCode::OK
+    // A job names the key that submitted it by its id, never by its token.
+    let r = get_as(&s, &format!("/v1/jobs/{alices}"), &alice).await;
+    assert_eq!(r.status(), StatusCode::OK);
+    let job: Value = r.json().await.unwrap();
+    assert_eq!(job["submitted_by"], alice_id.as_str(), "{job}");
+    assert!(!job.to_string().contains(&alice), "{job}");
+    let listed = list(admin.clone()).await;
+    let by: Vec<&str> = listed["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j["submitted_by"].as_str().unwrap())
+        .collect();
+    assert!(
+        by.contains(&alice_id.as_str()) && by.contains(&bob_id.as_str()),
+        "{listed}"
     );
     assert_eq!(
         get_as(&s, &format!("/v1/jobs/{bobs}"), &admin)
@@ -318,6 +329,62 @@ async fn each_key_has_its_own_rate_limit() {
     assert_eq!(get_as(&s, "/v1/tires", &b).await.status(), StatusCode::OK);
     tokio::time::sleep(Duration::from_millis(1100)).await;
     assert_eq!(get_as(&s, "/v1/tires", &a).await.status(), StatusCode::OK);
+}
+
+/// Failed authentications are limited per client address (here 1 a second, 3 at
+/// once): past them every request of the address is a 429 with Retry-After, one with
+/// a key in force too (or the answers would still tell a right token from a wrong
+/// one), until the bucket refills; a key's own requests do not spend it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn failed_authentications_are_rate_limited_per_address() {
+    let dir = temp_dir("auth-failures");
+    let (_, good) = make_key(dir.path(), "read");
+    let s = Server::start(Settings {
+        api_keys: true,
+        auth_failure_rate: 1.0,
+        auth_failure_burst: 3,
+        ..settings(dir.path())
+    })
+    .await;
+    for _ in 0..10 {
+        assert_eq!(
+            get_as(&s, "/v1/tires", &good).await.status(),
+            StatusCode::OK
+        );
+    }
+    problem(
+        s.get("/v1/tires").await,
+        StatusCode::UNAUTHORIZED,
+        "unauthorized",
+    )
+    .await;
+    for guess in ["carcass_00", "carcass_01"] {
+        problem(
+            get_as(&s, "/v1/tires", guess).await,
+            StatusCode::UNAUTHORIZED,
+            "unauthorized",
+        )
+        .await;
+    }
+    for token in ["carcass_02", good.as_str()] {
+        let r = get_as(&s, "/v1/tires", token).await;
+        assert_eq!(r.headers()["retry-after"], "1");
+        let p = problem(r, StatusCode::TOO_MANY_REQUESTS, "rate-limited").await;
+        assert!(
+            p["detail"]
+                .as_str()
+                .unwrap()
+                .contains("without a valid API key"),
+            "{p}"
+        );
+    }
+    // The probes need no key and are not held.
+    assert_eq!(s.get("/healthz").await.status(), StatusCode::OK);
+    tokio::time::sleep(Duration::from_millis(1100)).await;
+    assert_eq!(
+        get_as(&s, "/v1/tires", &good).await.status(),
+        StatusCode::OK
+    );
 }
 
 /// Binding an address that is not loopback with keys off is refused at start-up,

@@ -98,6 +98,10 @@ pub struct Job {
     pub grid: GridSpec,
     pub route: RouteSpec,
     pub detail: Detail,
+    /// The id of the API key that submitted the job (as `carcass keys list` shows it;
+    /// never its token); absent when the service ran with keys off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub submitted_by: Option<String>,
     /// Runs started; more than one when a restart interrupted a run.
     pub attempts: u32,
     pub cancel_requested: bool,
@@ -140,6 +144,7 @@ impl From<JobRecord> for Job {
             },
             route: r.summary.route,
             detail: r.summary.detail,
+            submitted_by: r.summary.submitted_by,
             attempts: r.attempts,
             cancel_requested: r.cancel_requested,
             progress: r.progress.filter(|_| r.state == JobState::Running),
