@@ -158,13 +158,13 @@ fn w(p: [f64; 2]) -> [f64; 2] {
 
 impl AxleReport {
     /// The answer without the loaded profile (see [`AxleReport::with_profile`]).
-    pub fn new(rc: &RoadContact, c: &Contact, units: Units) -> Self {
-        let mesh = &rc.system.mesh;
-        let axle = rc.axle_wrench(c);
-        let patch = rc.patch(c);
-        let checks = AxleChecks::new(rc, c, &c.axle, patch.force_balance_error);
+    pub fn new(road: &RoadContact, contact: &Contact, units: Units) -> Self {
+        let mesh = &road.system.mesh;
+        let axle = road.axle_wrench(contact);
+        let patch = road.patch(contact);
+        let checks = AxleChecks::new(road, contact, &contact.axle, patch.force_balance_error);
         let mean_pressure = patch.mean_pressure;
-        let ratio = mean_pressure / rc.pressure;
+        let ratio = mean_pressure / road.pressure;
         let statement = format!(
             "This answer is linearised about the inflated shape: the road load is small against the inflation. \
              Its mean contact pressure is {:.2} times the inflation pressure, where a real tire at moderate deflection \
@@ -182,14 +182,14 @@ impl AxleReport {
                 n_xi: mesh.grid.n_xi,
             },
             model: ModelSpec::Linear,
-            route: rc.system.route.into(),
-            pressure: rc.pressure,
+            route: road.system.route.into(),
+            pressure: road.pressure,
             axes: AXES.to_string(),
             load: patch.contact_force,
-            deflection: c.deflection,
-            loaded_radius: c.loaded_radius,
-            free_radius: rc.free_radius,
-            vertical_stiffness: c.stiffness,
+            deflection: contact.deflection,
+            loaded_radius: contact.loaded_radius,
+            free_radius: road.free_radius,
+            vertical_stiffness: contact.stiffness,
             wheel_centre: IsoWrench {
                 force: iso(axle.force),
                 moment: iso(axle.moment),
@@ -279,12 +279,17 @@ impl AxleReport {
     }
 
     /// Adds the loaded fields along the meridian through the patch (inflation plus
-    /// `increment`, the whole loaded increment of `c` from
+    /// `increment`, the whole loaded increment of `contact` from
     /// [`RoadContact::increment`](carcass_core::contact::RoadContact::increment)); the
     /// checks then cover that solve, every harmonic.
-    pub fn with_profile(mut self, rc: &RoadContact, c: &Contact, increment: &Solution) -> Self {
-        let mesh = &rc.system.mesh;
-        self.checks = AxleChecks::new(rc, c, increment, self.checks.force_balance_error);
+    pub fn with_profile(
+        mut self,
+        road: &RoadContact,
+        contact: &Contact,
+        increment: &Solution,
+    ) -> Self {
+        let mesh = &road.system.mesh;
+        self.checks = AxleChecks::new(road, contact, increment, self.checks.force_balance_error);
         self.profile = Some(Profile {
             xi_deg: 0.0,
             s: mesh.nodes.iter().map(|n| n.s).collect(),
@@ -293,7 +298,7 @@ impl AxleReport {
             fields: QUANTITIES
                 .iter()
                 .map(|q| {
-                    let a = rc.inflation.profile(q, 0.0);
+                    let a = road.inflation.profile(q, 0.0);
                     let b = increment.profile(q, 0.0);
                     (
                         q.to_string(),

@@ -81,25 +81,25 @@ pub struct AxleChecks {
 
 impl AxleChecks {
     pub(super) fn new(
-        rc: &RoadContact,
-        c: &Contact,
+        road: &RoadContact,
+        contact: &Contact,
         shell: &Solution,
         force_balance_error: f64,
     ) -> Self {
-        let min_contact_force = c.forces.iter().cloned().fold(0.0, f64::min);
-        let max_penetration = c.gaps.iter().cloned().fold(0.0, f64::min).abs();
+        let min_contact_force = contact.forces.iter().cloned().fold(0.0, f64::min);
+        let max_penetration = contact.gaps.iter().cloned().fold(0.0, f64::min).abs();
         let passed = shell.residual <= RESIDUAL_TOLERANCE
-            && c.contact_residual <= RESIDUAL_TOLERANCE
-            && rc.compliance_residual <= RESIDUAL_TOLERANCE
+            && contact.contact_residual <= RESIDUAL_TOLERANCE
+            && road.compliance_residual <= RESIDUAL_TOLERANCE
             && shell.equilibrium.error <= EQUILIBRIUM_TOLERANCE
             && force_balance_error <= EQUILIBRIUM_TOLERANCE
             && min_contact_force >= 0.0
-            && max_penetration <= 1e-9 * rc.free_radius;
+            && max_penetration <= 1e-9 * road.free_radius;
         Self {
             residual: shell.residual,
             harmonics_solved: shell.displacements.harmonics.len(),
-            contact_residual: c.contact_residual,
-            compliance_residual: Some(rc.compliance_residual),
+            contact_residual: contact.contact_residual,
+            compliance_residual: Some(road.compliance_residual),
             equilibrium_error: shell.equilibrium.error,
             force_balance_error,
             min_contact_force,
