@@ -6,12 +6,14 @@ mod common;
 use carcass_core::analytical::{sphere_membrane_n, sphere_membrane_w, ClampedCylinder};
 use carcass_core::geometry::meridian::{Meridian, SegmentInput, Turn};
 use carcass_core::grid::{Grid, Route};
+use carcass_core::loads::load_vector;
 use carcass_core::progress::Silent;
 use carcass_core::shell::{Mesh, Operator};
 use carcass_core::solution::Solution;
-use carcass_core::solve::{rigid, System};
+use carcass_core::solve::{rigid, System, ROUND_OFF};
+use carcass_core::spectrum::Spectrum;
 use carcass_core::tire::{EdgeLoad, End, PatchLoad, PointLoad, Spin};
-use carcass_core::CoreError;
+use carcass_core::{Complex64, CoreError};
 use common::*;
 
 /// Gauss-Codazzi (paper eqs. 2-3, with A = 1, B = r; docs/model.md, "The shell"):
@@ -301,6 +303,23 @@ fn clamped_cylinder_boundary_layer_on_a_graded_grid() {
     }
 }
 
+/// `|b - a| / |a|` of two fields over the whole grid, infinite when `a` is zero.
+fn relative_difference(a: &Spectrum, b: &Spectrum) -> f64 {
+    let (ga, gb) = (a.to_grid(), b.to_grid());
+    let diff = ga
+        .iter()
+        .zip(&gb)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm > 0.0 {
+        diff / norm
+    } else {
+        f64::INFINITY
+    }
+}
+
 fn loaded_torus(start: &str, end: &str) -> carcass_core::tire::Tire {
     let json = format!(
         r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[9,-3.5],"segments":[{{"line":{{"to":[11,-3.5]}}}},
@@ -347,19 +366,8 @@ fn both_routes_agree() {
     });
     let (_, a) = solve(&tire, 25, 16, Route::Fourier);
     let (_, b) = solve(&tire, 25, 16, Route::Direct);
-    let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
-    let diff = ga
-        .iter()
-        .zip(&gb)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!(
-        diff <= 1e-8 * norm,
-        "routes differ by {:e} relative",
-        diff / norm
-    );
+    let d = relative_difference(&a.displacements, &b.displacements);
+    assert!(d <= 1e-8, "routes differ by {d:e} relative");
     // The applied load has every resultant component: the check is not vacuous.
     let f = a.equilibrium.applied.force;
     assert!(f.iter().all(|x| x.abs() > 1.0), "applied force {f:?}");
@@ -394,19 +402,8 @@ fn free_shell_solves_balanced_loads_and_refuses_unbalanced() {
         "both beads free leave all four rigid motions of harmonics 0 and 1"
     );
     let (_, b) = solve(&tire, 21, 12, Route::Direct);
-    let (ga, gb) = (a.displacements.to_grid(), b.displacements.to_grid());
-    let diff = ga
-        .iter()
-        .zip(&gb)
-        .map(|(x, y)| (x - y).powi(2))
-        .sum::<f64>()
-        .sqrt();
-    let norm = ga.iter().map(|x| x * x).sum::<f64>().sqrt();
-    assert!(
-        norm > 0.0 && diff <= 1e-8 * norm,
-        "routes differ by {:e}",
-        diff / norm
-    );
+    let d = relative_difference(&a.displacements, &b.displacements);
+    assert!(d <= 1e-8, "routes differ by {d:e}");
 
     // Without the last force the load pushes the shell across its axis.
     tire.loads.points.pop();
@@ -691,6 +688,27 @@ fn pinched_cylinder_macneal_harder_without_locking() {
     );
 }
 
+/// MacNeal and Harder's pinched hemisphere (the test below): an 18-degree hole, both
+/// edges free, radial forces of 2 on the equator, out at 0 and 180 degrees and in at
+/// 90 and 270.
+fn pinched_hemisphere() -> carcass_core::tire::Tire {
+    let a = 18f64.to_radians();
+    let load = |xi: u32, f: f64| format!(r#"{{"s":0,"xi_deg":{xi},"force":{{"normal":{f}}}}}"#);
+    let json = format!(
+        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[10,0],"segments":[{{"arc":{{"center":[0,0],"to":[{r1},{z1}],"direction":"ccw"}}}}]}}}},
+        "laminate":{lam},"supports":{{"start":"free","end":"free"}},
+        "loads":{{"point":[{},{},{},{}]}}}}"#,
+        load(0, 2.0),
+        load(90, -2.0),
+        load(180, 2.0),
+        load(270, -2.0),
+        r1 = 10.0 * a.sin(),
+        z1 = 10.0 * a.cos(),
+        lam = isotropic(6.825e7, 0.3, 0.04)
+    );
+    tire(&json)
+}
+
 /// A free edge under a non-axisymmetric load converges at second order along the
 /// meridian: the pinched hemisphere of MacNeal & Harder ("A proposed standard set of
 /// problems to test finite element accuracy", Finite Elem. Anal. Des. 1 (1985) 3;
@@ -706,21 +724,7 @@ fn pinched_cylinder_macneal_harder_without_locking() {
 /// would give 2.
 #[test]
 fn pinched_hemisphere_macneal_harder_free_edges_second_order() {
-    let a = 18f64.to_radians();
-    let load = |xi: u32, f: f64| format!(r#"{{"s":0,"xi_deg":{xi},"force":{{"normal":{f}}}}}"#);
-    let json = format!(
-        r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[10,0],"segments":[{{"arc":{{"center":[0,0],"to":[{r1},{z1}],"direction":"ccw"}}}}]}}}},
-        "laminate":{lam},"supports":{{"start":"free","end":"free"}},
-        "loads":{{"point":[{},{},{},{}]}}}}"#,
-        load(0, 2.0),
-        load(90, -2.0),
-        load(180, 2.0),
-        load(270, -2.0),
-        r1 = 10.0 * a.sin(),
-        z1 = 10.0 * a.cos(),
-        lam = isotropic(6.825e7, 0.3, 0.04)
-    );
-    let tire = tire(&json);
+    let tire = pinched_hemisphere();
     let w: Vec<f64> = [41, 81, 161, 321, 641]
         .iter()
         .map(|&n| solve(&tire, n, 72, Route::Fourier).1.profile("w", 0.0)[0])
@@ -741,6 +745,77 @@ fn pinched_hemisphere_macneal_harder_free_edges_second_order() {
         approach && (ratios[2] - 4.0).abs() < 0.2,
         "change ratios {ratios:?} in {w:?}"
     );
+}
+
+/// Round-off along a free rigid motion is not a net force. The pinched hemisphere's
+/// load ([MacNeal & Harder]) is balanced: harmonics 2, 6, 10, ... alone. Given a
+/// component along each rigid motion its free edges leave free of 8 units of
+/// round-off of the load's 2-norm, what a discrete Fourier transform may leave in
+/// harmonics 0 and 1 (Higham, "Accuracy and Stability of Numerical Algorithms", 2nd
+/// ed., SIAM 2002, Theorem 24.2: a few units times `log2 n_xi`), it is answered as
+/// the balanced load is, to 1e-12, and passes the checks of every solve once
+/// balanced; unbalanced, that same answer fails them (the backward error of harmonic
+/// 1 is 1). A component of 8 times [`ROUND_OFF`] is a net force and still refused by
+/// name.
+#[test]
+fn round_off_along_free_rigid_motions_is_removed_and_a_net_force_refused() {
+    let tire = pinched_hemisphere();
+    let grid = Grid::new(21, 24, "grid").unwrap();
+    let system = System::build(&tire, grid, Route::Fourier, &mut Silent).unwrap();
+    assert_eq!(
+        system.free_modes.len(),
+        4,
+        "free edges leave every rigid motion"
+    );
+    let f = load_vector(&system.mesh, &tire.loads);
+    let size = f
+        .harmonics
+        .iter()
+        .map(|(&n, h)| f.weight(n) * h.iter().map(|x| x.norm_sqr()).sum::<f64>())
+        .sum::<f64>()
+        .sqrt();
+    let along_modes = |amount: f64| {
+        let mut g = f.clone();
+        for m in &system.free_modes {
+            let h = g
+                .harmonics
+                .entry(m.harmonic)
+                .or_insert_with(|| vec![Complex64::default(); f.n_dof]);
+            for (x, v) in h.iter_mut().zip(&m.vector) {
+                *x += *v * (amount * size);
+            }
+        }
+        g
+    };
+    let balanced = system.solve(&f).expect("a balanced load solves");
+    let mut g = along_modes(ROUND_OFF / 8.0);
+    let q = system.solve(&g).expect("round-off is no net force");
+    let d = relative_difference(&balanced, &q);
+    assert!(d <= 1e-12, "answers differ by {d:e}");
+    let unbalanced = Solution::checked(&system, g.clone(), q.clone());
+    assert!(
+        unbalanced.backward_error > 0.5,
+        "the round-off fails the checks unless removed: {:e}",
+        unbalanced.backward_error
+    );
+    system.balance(&mut g).unwrap();
+    let sol = Solution::checked(&system, g, q);
+    assert!(
+        sol.backward_error < 1e-12,
+        "backward error {:e}",
+        sol.backward_error
+    );
+    assert!(
+        sol.equilibrium.error < 1e-6,
+        "equilibrium {:e}",
+        sol.equilibrium.error
+    );
+    match system.solve(&along_modes(8.0 * ROUND_OFF)) {
+        Err(e @ CoreError::Unrestrained { .. }) => {
+            assert!(e.to_string().contains("across its axis"), "{e}")
+        }
+        other => panic!("expected an unrestrained error, got {other:?}"),
+    }
 }
 
 /// A point load needs a fine grid only around its load line: the pinched cylinder

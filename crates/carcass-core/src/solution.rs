@@ -215,7 +215,8 @@ impl Solution {
     /// Solves `loads` with a built system, with one step of iterative refinement
     /// ([`System::solve_refined`]), and post-processes the answer.
     pub fn solve(system: &System, loads: &Loads) -> Result<Self> {
-        let f = load_vector(&system.mesh, loads);
+        let mut f = load_vector(&system.mesh, loads);
+        system.balance(&mut f)?;
         let (q, correction) = system.solve_refined(&f)?;
         let mut sol = Self::from_displacements(system, f, q);
         sol.correction = Some(correction);

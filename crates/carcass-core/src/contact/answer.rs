@@ -117,6 +117,7 @@ impl RoadContact {
         }
         let mut f = Spectrum::zero(mesh.grid.n_xi, mesh.n_dof());
         f.add_station_values(&values, highest.unwrap_or(usize::MAX));
+        self.system.balance(&mut f)?;
         let q = self.system.solve(&f)?;
         let mut prestress = Spectrum::zero(f.n_xi, f.n_dof);
         for (n, ke) in self.elastic_axle.iter().enumerate() {

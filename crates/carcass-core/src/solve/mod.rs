@@ -7,9 +7,11 @@
 //!
 //! - [`Route::Fourier`]: the geometry is axisymmetric, so every harmonic
 //!   `e^{i n xi}` decouples into a banded meridian system `K_n` (see
-//!   `circumferential`); one banded LU per harmonic.
+//!   `circumferential`); one banded Cholesky per harmonic, LU where a harmonic is
+//!   not Hermitian positive definite ([`fourier`]).
 //! - [`Route::Direct`]: the paper's method, the whole (phi, xi) grid as one sparse
-//!   system, factorized by faer's sparse LU.
+//!   system, factorized by faer's sparse Cholesky when it is symmetric (the elastic
+//!   stiffness), its sparse LU otherwise (the prestressed one, [`direct`]).
 //!
 //! Both solve exactly the same equations and both answers go through the same checks
 //! (`solution`): the backward error of the solve and global equilibrium of the bead
@@ -181,13 +183,28 @@ impl System {
     /// Solves for the displacements under the load vector `f`.
     ///
     /// Fails with [`CoreError::Unrestrained`] when the load has a component along a
-    /// rigid motion the supports leave free.
+    /// rigid motion the supports leave free; a component at the load's round-off is
+    /// removed first ([`System::balance`]).
     pub fn solve(&self, f: &Spectrum) -> Result<Spectrum> {
         if let Some((&n, _)) = f.harmonics.range(self.harmonics.len()..).next() {
             return Err(CoreError::NotAxisymmetric { harmonic: n });
         }
-        self.check_equilibrated(f)?;
-        Ok(self.solve_unchecked(f))
+        Ok(match self.balanced(f)? {
+            Some(balanced) => self.solve_unchecked(&balanced),
+            None => self.solve_unchecked(f),
+        })
+    }
+
+    /// Removes from `f` its components along the free rigid motions that are no more
+    /// than the round-off of a load of its size ([`ROUND_OFF`]), so that the answer
+    /// and its checks see the balanced load the solve answers; refuses, with
+    /// [`CoreError::Unrestrained`], a load with a larger net force or moment along
+    /// one of them, as [`System::solve`] does.
+    pub fn balance(&self, f: &mut Spectrum) -> Result<()> {
+        if let Some(balanced) = self.balanced(f)? {
+            *f = balanced;
+        }
+        Ok(())
     }
 
     /// As [`System::solve`], followed by one step of iterative refinement: the
@@ -199,6 +216,8 @@ impl System {
     /// leaves with it, while the round-off of the assembled equations themselves
     /// remains (module `grid`).
     pub fn solve_refined(&self, f: &Spectrum) -> Result<(Spectrum, f64)> {
+        let balanced = self.balanced(f)?;
+        let f = balanced.as_ref().unwrap_or(f);
         let mut q = self.solve(f)?;
         let mut r = Spectrum::zero(f.n_xi, f.n_dof);
         let zero = vec![Complex64::default(); f.n_dof];
@@ -217,15 +236,12 @@ impl System {
         }
         let dq = self.solve_unchecked(&r);
         q.add_scaled(&dq, 1.0);
-        let norm = |s: &Spectrum| {
-            s.harmonics
-                .iter()
-                .map(|(&n, h)| s.weight(n) * h.iter().map(|x| x.norm_sqr()).sum::<f64>())
-                .sum::<f64>()
-                .sqrt()
+        let size = parseval_norm(&q);
+        let correction = if size > 0.0 {
+            parseval_norm(&dq) / size
+        } else {
+            0.0
         };
-        let size = norm(&q);
-        let correction = if size > 0.0 { norm(&dq) / size } else { 0.0 };
         Ok((q, correction))
     }
 
@@ -244,15 +260,27 @@ impl System {
         q
     }
 
-    fn check_equilibrated(&self, f: &Spectrum) -> Result<()> {
+    /// `f` less its components along the free rigid motions that are round-off (none
+    /// when it has no such component); an error if a component is a real net force
+    /// or moment: more than `1e-9` of its harmonic's size and more than [`ROUND_OFF`]
+    /// of the whole load's.
+    fn balanced(&self, f: &Spectrum) -> Result<Option<Spectrum>> {
         let mut motions = Vec::new();
+        let mut round_off = Vec::new();
+        let mut whole = None;
         for m in &self.free_modes {
             let Some(h) = f.harmonics.get(&m.harmonic) else {
                 continue;
             };
-            let norm_f = h.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
             let along: Complex64 = m.vector.iter().zip(h).map(|(x, y)| x.conj() * y).sum();
-            if along.norm() > 1e-9 * norm_f {
+            if along == Complex64::default() {
+                continue;
+            }
+            let whole = *whole.get_or_insert_with(|| parseval_norm(f));
+            let norm_f = h.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            if along.norm() <= ROUND_OFF * whole {
+                round_off.push(m);
+            } else if along.norm() > 1e-9 * norm_f {
                 // Net generalised force: n_xi |rho^H F_n| for a unit-amplitude motion.
                 let unit = m.vector.iter().map(|x| x.norm()).fold(0.0, f64::max);
                 motions.push(FreeMotion {
@@ -262,12 +290,43 @@ impl System {
                 });
             }
         }
-        if motions.is_empty() {
-            Ok(())
-        } else {
-            Err(CoreError::Unrestrained { motions })
+        if !motions.is_empty() {
+            return Err(CoreError::Unrestrained { motions });
         }
+        if round_off.is_empty() {
+            return Ok(None);
+        }
+        let mut balanced = f.clone();
+        // Twice over: the modes are orthogonal only to round-off, so removing one
+        // leaves a trace along another, and that trace is all there is of a
+        // harmonic that held nothing else.
+        for m in round_off.iter().chain(&round_off) {
+            if let Some(h) = balanced.harmonics.get_mut(&m.harmonic) {
+                rigid::project_out(h, std::slice::from_ref(*m));
+            }
+        }
+        Ok(Some(balanced))
     }
+}
+
+/// The largest component along a free rigid motion, relative to the whole load's
+/// [`parseval_norm`], that [`System::balance`] takes for round-off and removes: 64
+/// units of round-off. A fast Fourier transform errs in the 2-norm by a few units
+/// of round-off times `log2 n_xi` (Higham, Theorem 24.2; docs/references.md), under
+/// 10 up to 720 stations. A load whose net force is that small is balanced to the
+/// precision its own numbers carry; past it, a component of more than `1e-9` of its
+/// harmonic is a net force and refused.
+pub const ROUND_OFF: f64 = 64.0 * f64::EPSILON;
+
+/// The 2-norm of a field over the whole grid, through its harmonics (Parseval):
+/// `sqrt(sum_n w_n |F_n|^2)`, the root mean square over the stations of each
+/// unknown's value, summed over unknowns.
+fn parseval_norm(f: &Spectrum) -> f64 {
+    f.harmonics
+        .iter()
+        .map(|(&n, h)| f.weight(n) * h.iter().map(|x| x.norm_sqr()).sum::<f64>())
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// `|K|` restricted to the unknowns not in `fixed`: the larger of the largest row
