@@ -6,13 +6,14 @@
 //! at the Nyquist harmonic of an even grid. Harmonics that are exactly zero are
 //! not stored, so an axisymmetric field costs one vector.
 //!
-//! The transforms are rustfft's scalar kernels, planned once per number of stations
-//! ([`FftPlans`], kept with the mesh) and run on batches of components at a time.
-//! Its SIMD kernels (features `avx`, `sse`, `neon`) round differently: a balanced
-//! load on a free shell (the pinched hemisphere) then keeps a few ulps in harmonic
-//! 1, which the solve's equilibrium check, relative to that harmonic's own size,
-//! refuses as a net force. They wait until that check and the solve treat such
-//! round-off as balanced.
+//! The transforms are rustfft's, planned once per number of stations ([`FftPlans`],
+//! kept with the mesh) and run on batches of components at a time, by its SIMD
+//! kernels where the CPU has them (AVX or SSE4.1 on x86_64, NEON on aarch64,
+//! detected at run time). A transform rounds: a field whose harmonic 1 is zero, such
+//! as a balanced point load on a free shell, may come back with a few units of
+//! round-off there. The solve takes such round-off along a free rigid motion for
+//! what it is and removes it ([`System::balance`](crate::solve::System::balance));
+//! a larger component is a net force and refused.
 
 use num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
