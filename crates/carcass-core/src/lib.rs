@@ -8,7 +8,8 @@
 //! - [`tire`]: the validated tire: geometry, laminate, supports, loads, units.
 //! - [`grid`]: the (phi, xi) grid, the solution routes and their memory cost.
 //! - [`circumferential`]: differences around the circumference and their Fourier symbols.
-//! - [`shell`]: mesh, kinematics as linear forms, and the stiffness operator.
+//! - [`shell`]: mesh, discrete strains, the one energy and its derivatives, follower
+//!   pressure, and the stiffness operator.
 //! - [`loads`]: the load vector of a load case.
 //! - [`spectrum`]: fields around the circumference as harmonics, and the FFT plans.
 //! - [`nonlinear`]: Newton on the nonlinear shell: inflation and the tire on the road.

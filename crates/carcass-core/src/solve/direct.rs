@@ -1,4 +1,5 @@
-//! The paper's route: the whole (phi, xi) grid as one sparse system (faer sparse LU).
+//! The paper's route: the whole (phi, xi) grid as one sparse system (faer sparse
+//! Cholesky for the symmetric elastic stiffness, sparse LU for the prestressed one).
 //!
 //! Unknown `(j, p)` (station `j`, per-station index `p`) is numbered `j * n_dof + p`.
 //! The matrix is `K[(j,p), (j+d,q)] = B_d[p,q]` with the circulant blocks `B_d`
