@@ -5,18 +5,24 @@ Starts three `carcass serve` replicas on one PostgreSQL schema of their own (a r
 of their own, `carcass_faults`, so that its connections can be cut and refused
 without touching anyone else's), nginx in front with deploy/nginx/carcass.conf
 pointed at them, and one single-process reference server on SQLite. Submits JOBS
-jobs through nginx (DISTINCT different specs, cycled), then, while they run:
+jobs through nginx (DISTINCT different specs, cycled; each a ROUTE solve on GRID,
+by default the Fourier route on 121x360), then, while they run:
 - every KILL_EVERY seconds SIGKILLs replica 1 or 2 in turn and restarts it a second
   later, timing how long its running jobs take to run again (a new attempt claimed);
 - once, SIGSTOPs replica 3 past its lease and resumes it;
 - once, cuts every connection of the replicas and refuses new ones for OUTAGE
   seconds (ALTER ROLE ... CONNECTION LIMIT 0), recording what /readyz and a store
-  request answer meanwhile, and how long the replicas take to be ready again.
-Then counts: jobs lost (accepted, never succeeded), jobs with more than one result
-(a "job finished" by more than one run in the replicas' logs), jobs stuck running
-past their lease, results that differ from the reference run of the same input.
+  request through nginx answer meanwhile (the replicas' 503 store-unavailable with
+  Retry-After, never nginx's own 502), and how long the replicas take to be ready
+  again.
+Then counts: jobs lost (accepted, then neither succeeded nor failed as interrupted),
+jobs failed as interrupted (killed at each of their three attempts), jobs with more
+than one result (a "job finished" by more than one run in the replicas' logs), jobs
+stuck running past their lease, results that differ from the reference run of the
+same input.
 
-Bounded: everything stops after LIMIT seconds. Exits non-zero when a count is not 0.
+Bounded: everything stops after LIMIT seconds. Exits non-zero when a count is not 0,
+when the outage was answered otherwise, or when no job was running at any kill.
 
   scripts/faults.py                       # debug binary from target/debug
   CARCASS_BIN=target/release/carcass JOBS=500 scripts/faults.py
@@ -31,18 +37,20 @@ import subprocess
 import sys
 import tempfile
 import time
-import urllib.error
-import urllib.request
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.environ.get("CARCASS_BIN", os.path.join(ROOT, "target/debug/carcass"))
+from loopback import ROOT, Replica, http, nginx, psql as run_psql
+
 JOBS = int(os.environ.get("JOBS", "500"))
 DISTINCT = int(os.environ.get("DISTINCT", "10"))
 LEASE_S = float(os.environ.get("LEASE", "3"))
 KILL_EVERY = float(os.environ.get("KILL_EVERY", "4"))
 OUTAGE = float(os.environ.get("OUTAGE", "4"))
 LIMIT = float(os.environ.get("LIMIT", "300"))
-PG = os.environ.get("PG", "host=127.0.0.1 port=5432 user=postgres dbname=test")
+# Each job about 0.16 s of CPU in release (121x360, the profile): enough that the
+# queue outlasts the submissions and the faults find jobs running (on 31x24 the
+# queue drained as fast as it was filled), short beside the kill interval, so that
+# few jobs are killed three times and fail as interrupted.
+ROUTE = os.environ.get("ROUTE", "fourier")
 ROLE = "carcass_faults"
 BASE_PORT = int(os.environ.get("BASE_PORT", "18180"))
 LB = f"http://127.0.0.1:{BASE_PORT}"
@@ -57,24 +65,7 @@ SCHEMA = f"faults_{os.getpid()}"
 
 
 def psql(sql, in_schema=True):
-    if in_schema:
-        sql = f"SET search_path = {SCHEMA}; {sql}"
-    out = subprocess.run(["psql", PG, "-v", "ON_ERROR_STOP=1", "-Atqc", sql],
-                         check=True, capture_output=True, text=True).stdout
-    return [line.split("|") for line in out.splitlines() if line]
-
-
-def http(method, url, body=None, timeout=10):
-    data = json.dumps(body).encode() if body is not None else None
-    req = urllib.request.Request(url, data=data, method=method,
-                                 headers={"content-type": "application/json"})
-    try:
-        with urllib.request.urlopen(req, timeout=timeout) as r:
-            return r.status, dict(r.headers), r.read()
-    except urllib.error.HTTPError as e:
-        return e.code, dict(e.headers), e.read()
-    except (urllib.error.URLError, OSError) as e:
-        return None, {}, str(e).encode()
+    return run_psql(sql, SCHEMA if in_schema else None)
 
 
 def strip_timings(v):
@@ -87,31 +78,16 @@ def strip_timings(v):
     return v
 
 
-class Replica:
-    def __init__(self, k, work, url):
-        self.k, self.name, self.port = k, f"r{k}", BASE_PORT + k
-        self.log_path = os.path.join(work, f"{self.name}.log")
-        self.url, self.work, self.proc = url, work, None
-
-    def start(self):
-        logf = open(self.log_path, "a")
-        self.proc = subprocess.Popen(
-            [BIN, "serve", "--bind", f"127.0.0.1:{self.port}", "--replica", self.name,
-             "--database-url", self.url, "--job-lease", f"{LEASE_S}s", "--workers", "2",
-             "--queue-capacity", str(JOBS * 2), "--log-format", "json",
-             "--data-dir", os.path.join(self.work, self.name)],
-            stdout=subprocess.DEVNULL, stderr=logf, env={**os.environ, "RUST_LOG": "info"})
-
-    def base(self):
-        return f"http://127.0.0.1:{self.port}"
-
-    def wait_ready(self, limit=30):
-        t = time.monotonic()
-        while time.monotonic() - t < limit:
-            if http("GET", self.base() + "/readyz", timeout=2)[0] == 200:
-                return time.monotonic() - t
-            time.sleep(0.1)
-        raise SystemExit(f"{self.name} not ready after {limit} s")
+def replica(k, work, url):
+    """Replica k of the run on `url`, or with `url` None the reference on SQLite."""
+    name = f"r{k}" if url else "reference"
+    if url:
+        args = ["--database-url", url, "--job-lease", f"{LEASE_S}s",
+                "--queue-capacity", str(JOBS * 2)]
+    else:
+        args = []
+    args += ["--workers", "2", "--log-format", "json", "--data-dir", os.path.join(work, name)]
+    return Replica(name, BASE_PORT + k, args, os.path.join(work, f"{name}.log"))
 
 
 def main():
@@ -123,7 +99,7 @@ def main():
          f"CREATE SCHEMA {schema} AUTHORIZATION {ROLE}", in_schema=False)
     url = (f"host=127.0.0.1 port=5432 user={ROLE} dbname=test application_name={ROLE} "
            f"options='-c search_path={schema}'")
-    replicas = [Replica(k, work, url) for k in (1, 2, 3)]
+    replicas = [replica(k, work, url) for k in (1, 2, 3)]
     procs = []
     figures, failures = {}, []
     try:
@@ -131,34 +107,19 @@ def main():
             r.start()
         for r in replicas:
             r.wait_ready()
-        conf = open(os.path.join(ROOT, "deploy/nginx/carcass.conf")).read()
-        conf = re.sub(r"server carcass-(\d):8080",
-                      lambda m: f"server 127.0.0.1:{BASE_PORT + int(m.group(1))}", conf)
-        conf = conf.replace("listen 8080;", f"listen 127.0.0.1:{BASE_PORT};")
-        open(os.path.join(work, "carcass.conf"), "w").write(conf)
-        temp = "".join(f"{k}_temp_path {work}/{k};\n" for k in
-                       ["client_body", "proxy", "fastcgi", "uwsgi", "scgi"])
-        open(os.path.join(work, "nginx.conf"), "w").write(
-            f"pid {work}/nginx.pid;\nerror_log {work}/nginx.err;\nevents {{}}\n"
-            f"http {{\naccess_log off;\n{temp}include {work}/carcass.conf;\n}}\n")
-        nginx = subprocess.Popen(["nginx", "-c", f"{work}/nginx.conf", "-e", f"{work}/nginx.err",
-                                  "-g", "daemon off;"])
-        procs.append(nginx)
-        time.sleep(0.5)
+        procs.append(nginx(work, BASE_PORT, [r.port for r in replicas]))
 
         # The reference: one process on SQLite runs each distinct job once.
-        ref = Replica(9, work, None)
-        ref.proc = subprocess.Popen(
-            [BIN, "serve", "--bind", f"127.0.0.1:{ref.port}", "--replica", "reference",
-             "--workers", "2", "--data-dir", os.path.join(work, "reference")],
-            stdout=subprocess.DEVNULL, stderr=open(os.path.join(work, "ref.log"), "w"))
+        ref = replica(9, work, None)
+        ref.start()
         procs.append(ref.proc)
         ref.wait_ready()
 
         def body(k):
             s = dict(spec, name=f"faults-{k % DISTINCT}")
-            n_phi, n_xi = map(int, os.environ.get("GRID", "31x24").split("x"))
-            return {"spec": s, "grid": {"n_phi": n_phi, "n_xi": n_xi}, "detail": "profile"}
+            n_phi, n_xi = map(int, os.environ.get("GRID", "121x360").split("x"))
+            return {"spec": s, "grid": {"n_phi": n_phi, "n_xi": n_xi}, "detail": "profile",
+                    "route": ROUTE}
 
         ref_ids = {}
         for k in range(DISTINCT):
@@ -222,12 +183,23 @@ def main():
                 log(f"database outage: {outage}")
             time.sleep(max(0.0, KILL_EVERY - (time.monotonic() - killed_at)))
         figures["kills"] = kills
+        if not takeovers:
+            failures.append("no job was running at a kill: the queue drained first "
+                            "(longer jobs: GRID, ROUTE; more of them: JOBS)")
         if takeovers:
             takeovers.sort()
             figures["takeover_s"] = {"n": len(takeovers),
                                      "median": round(takeovers[len(takeovers) // 2], 2),
                                      "max": round(takeovers[-1], 2)}
         figures["outage"] = outage
+        if outage:
+            other = {a: n for a, n in outage["store_request_through_nginx"].items()
+                     if a not in ("200", "503 store-unavailable")}
+            if other:
+                failures.append(f"during the outage, through nginx: {other}")
+            if "none" in outage["retry_after"]:
+                failures.append("a 503 of the outage without Retry-After")
+        figures["nginx_errors"] = nginx_errors(work)
         log("faults over; waiting for the queue to drain")
         t = time.monotonic()
         while unfinished() > 0 and time.monotonic() - t < LEASE_S * 3 + 60:
@@ -236,7 +208,12 @@ def main():
 
         # Counts.
         states = dict(psql("SELECT id, state FROM jobs"))
-        lost = [i for i in accepted if states.get(i) != "succeeded"]
+        # A job killed at each of its attempts fails as interrupted (the bound that
+        # keeps a job that takes its replica down from looping): accounted for, not
+        # lost, but not run either; counted apart.
+        interrupted = {i for i, in psql("SELECT id FROM jobs WHERE state = 'failed' "
+                                       "AND error LIKE '%problem:interrupted%'")}
+        lost = [i for i in accepted if states.get(i) != "succeeded" and i not in interrupted]
         stuck = int(psql("SELECT count(*) FROM jobs "
                          "WHERE state = 'running' AND lease_until_ms < carcass_now_ms()")[0][0])
         finishes = {}
@@ -266,7 +243,9 @@ def main():
                 differ += 1
         attempts = dict((int(a), int(n)) for a, n in psql(
             "SELECT attempts, count(*) FROM jobs GROUP BY attempts"))
-        figures["counts"] = {"lost": len(lost), "more_than_one_result": len(twice),
+        figures["counts"] = {"lost": len(lost),
+                             "failed_interrupted": len(interrupted & set(accepted)),
+                             "more_than_one_result": len(twice),
                              "stuck_past_lease": stuck, "differ_from_single_process": differ}
         figures["attempts_histogram"] = attempts
         figures["lease_lost_log_lines"] = lease_lost
@@ -276,13 +255,10 @@ def main():
                 failures.append(f"{name}: {n}")
     finally:
         for r in replicas:
-            if r.proc and r.proc.poll() is None:
-                r.proc.send_signal(signal.SIGCONT)
-                r.proc.terminate()
+            r.stop()
         for p in procs:
             if p.poll() is None:
                 p.terminate()
-        for p in [r.proc for r in replicas if r.proc] + procs:
             try:
                 p.wait(timeout=15)
             except subprocess.TimeoutExpired:
@@ -303,22 +279,46 @@ def cut_the_database(replicas):
     psql(f"ALTER ROLE {ROLE} CONNECTION LIMIT 0; "
          f"SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE usename = '{ROLE}'",
          in_schema=False)
-    seen = {"readyz": set(), "store_request": set(), "retry_after": set()}
+    # Each: what was answered (a status, with the problem's type when there was one),
+    # how many times.
+    seen = {"readyz": {}, "store_request_through_nginx": {}, "retry_after": {}}
+
+    def count(what, value):
+        seen[what][value] = seen[what].get(value, 0) + 1
+
+    def answer(st, body):
+        try:
+            kind = json.loads(body).get("type", "").rsplit(":", 1)[-1]
+        except ValueError:
+            kind = ""
+        return f"{st} {kind}".strip() if st != 200 else "200"
+
     t = time.monotonic()
     while time.monotonic() - t < OUTAGE:
         for r in replicas:
-            st, h, _ = http("GET", r.base() + "/readyz", timeout=5)
-            seen["readyz"].add(st)
-        st, h, _ = http("GET", LB + "/v1/jobs?limit=1", timeout=10)
-        seen["store_request"].add(st)
-        if "Retry-After" in h or "retry-after" in h:
-            seen["retry_after"].add(h.get("Retry-After") or h.get("retry-after"))
+            st, h, b = http("GET", r.base() + "/readyz", timeout=5)
+            count("readyz", answer(st, b))
+        st, h, b = http("GET", LB + "/v1/jobs?limit=1", timeout=10)
+        count("store_request_through_nginx", answer(st, b))
+        h = {k.lower(): v for k, v in h.items()}
+        if st != 200:
+            count("retry_after", h.get("retry-after", "none"))
         time.sleep(0.2)
     psql(f"ALTER ROLE {ROLE} CONNECTION LIMIT -1", in_schema=False)
     back = time.monotonic()
     ready = max(r.wait_ready(30) for r in replicas)
-    return {"seconds": OUTAGE, **{k: sorted(map(str, v)) for k, v in seen.items()},
+    return {"seconds": OUTAGE, **seen,
             "ready_again_after_s": round(max(ready, time.monotonic() - back), 2)}
+
+
+def nginx_errors(work):
+    """nginx's own errors of the run (its error log), by message, how many times."""
+    errors = {}
+    for line in open(os.path.join(work, "nginx.err")):
+        m = re.search(r"\[error\] \d+#\d+: \*\d+ (.*?)(?: while |, client:)", line)
+        if m:
+            errors[m.group(1)] = errors.get(m.group(1), 0) + 1
+    return errors
 
 
 if __name__ == "__main__":
