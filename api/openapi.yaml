@@ -17,7 +17,7 @@ info:
     - `urn:carcass:problem:invalid-body` (422): a field of the body is wrong; `field` names it
     - `urn:carcass:problem:invalid-query` (422): a query parameter is wrong; `field` names it
     - `urn:carcass:problem:invalid-spec` (422): the tire spec is not a tire; `field` names the JSON path
-    - `urn:carcass:problem:grid-too-large` (422): the grid's factorization exceeds the memory budget
+    - `urn:carcass:problem:grid-too-large` (422): the grid's memory bound (system, solve, report) exceeds the budget
     - `urn:carcass:problem:unrestrained` (422): the supports leave a rigid motion free
     - `urn:carcass:problem:not-converged` (422): a nonlinear solve did not converge
     - `urn:carcass:problem:singular` (422): the stiffness is singular

@@ -97,3 +97,78 @@ pub struct GridReport {
     pub n_phi: usize,
     pub n_xi: usize,
 }
+
+/// How an answer's JSON is written: compact (the service) or indented (files and the
+/// command line, meant for people).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JsonStyle {
+    Compact,
+    Pretty,
+}
+
+/// Longest JSON text of one number: a shortest round-trip f64 (`-2.2250738585072014e-308`)
+/// and its separator.
+const JSON_NUMBER: u64 = 25;
+/// Indentation of the deepest number of a report (`full.fields.<name>[j][i]`, and the
+/// laminate's plies), and its line break, in the indented style.
+const JSON_INDENT: u64 = 2 * 8 + 1;
+/// Numbers, and the bytes of everything else, that a report holds whatever its grid:
+/// the summary's peaks, the checks, units and words.
+const REPORT_FIXED_NUMBERS: u64 = 4096;
+const REPORT_FIXED_BYTES: u64 = 256 << 10;
+
+/// Upper bound of the heap of an inflation report on `grid` at `detail` and of its
+/// JSON: the fields scanned for the summary's peaks (one profile when `loading` is
+/// axisymmetric, else the whole grid), the profile (with `plies` ply stresses per
+/// node), the full grid, and the JSON text of every number, whose buffer grows by
+/// doubling (so it holds at most twice the text, and while it grows the old buffer
+/// too: three times).
+pub fn report_bytes(
+    grid: &carcass_core::grid::Grid,
+    detail: Detail,
+    loading: carcass_core::grid::memory::Loading,
+    plies: usize,
+    style: JsonStyle,
+) -> u64 {
+    use carcass_core::grid::memory::{sum, Loading, NODE_QUANTITIES};
+    let (nodes, points) = (grid.n_phi as u64, grid.points());
+    let plies = plies as u64;
+    // Summary: the peaks are scanned over one profile or the whole grid.
+    let mut heap = vec![REPORT_FIXED_BYTES];
+    heap.push(match loading {
+        Loading::Axisymmetric => nodes.saturating_mul(NODE_QUANTITIES * 8),
+        Loading::General => grid.grid_field_bytes(),
+    });
+    // Per node of a profile: s, r, z and the quantities, and per ply three stresses
+    // at three faces.
+    let profile_numbers =
+        nodes.saturating_mul((3 + NODE_QUANTITIES).saturating_add(plies.saturating_mul(9)));
+    let mut numbers = REPORT_FIXED_NUMBERS;
+    if detail != Detail::Summary {
+        numbers = numbers.saturating_add(profile_numbers);
+        heap.push(sum(&[
+            profile_numbers.saturating_mul(8),
+            nodes.saturating_mul(3 * 24 + 24),
+        ]));
+    }
+    if detail == Detail::Full {
+        let full_numbers = sum(&[
+            NODE_QUANTITIES.saturating_mul(points),
+            nodes,
+            grid.n_xi as u64,
+        ]);
+        numbers = numbers.saturating_add(full_numbers);
+        heap.push(grid.grid_field_bytes());
+        heap.push(
+            full_numbers
+                .saturating_mul(8)
+                .saturating_add((grid.n_xi as u64).saturating_mul(NODE_QUANTITIES * 24)),
+        );
+    }
+    let per_number = match style {
+        JsonStyle::Compact => JSON_NUMBER,
+        JsonStyle::Pretty => JSON_NUMBER + JSON_INDENT,
+    };
+    heap.push(numbers.saturating_mul(per_number).saturating_mul(3));
+    sum(&heap)
+}

@@ -30,7 +30,7 @@ use super::answer::{answer, figure, figure_name};
 use super::cache::{ContactKey, Lookup, ReportKey};
 use super::error::{ApiError, Problem};
 use super::extract::{Body, PathParams, Query};
-use super::input::{positive, resolve_grid, RequestPart};
+use super::input::{axle_bytes, positive, resolve_grid, RequestPart};
 use super::jobs::{enqueue, Job, JobRequest};
 use super::store::JobKind;
 use super::tires::TireEntry;
@@ -217,7 +217,9 @@ impl Loading {
         let pressure = positive(self.pressure, "pressure", part)?;
         let drive = drive(self.vertical_load, self.deflection, part)?;
         let route: Route = self.route.into();
-        let grid = resolve_grid(tire, self.n_phi, self.n_xi, route, part, budget)?;
+        let grid = resolve_grid(tire, self.n_phi, self.n_xi, route, part, budget, |g| {
+            axle_bytes(&tire.tire, g, route)
+        })?;
         let setup = contact_setup(
             grid,
             route,

@@ -143,12 +143,14 @@ pub struct ServeArgs {
         value_parser = at_least_one,
     )]
     pub job_result_limit_mib: usize,
-    /// Memory budget of the factorization cache, MiB. Also the largest factorization a
-    /// synchronous request may need; larger grids go through a job.
+    /// Memory budget of the factorization cache, MiB. Also the most a synchronous
+    /// inflation may allocate by its grid's memory bound (system, solve, report);
+    /// larger grids go through a job.
     #[arg(long, env = "CARCASS_CACHE_MIB", default_value_t = DEFAULT_CACHE_MIB)]
     pub cache_mib: u64,
     /// Memory budget of the prepared-contact cache (inflated, prestressed tires ready
-    /// for road loads), MiB. Also bounds the factorization an axle-force request may need.
+    /// for road loads), MiB. Also the most an axle-force request may allocate by its
+    /// memory bound (checked again once its contact window is known).
     #[arg(long, env = "CARCASS_CONTACT_CACHE_MIB", default_value_t = DEFAULT_CONTACT_CACHE_MIB)]
     pub contact_cache_mib: u64,
     /// Memory budget of the nonlinear road cache (tires inflated by the nonlinear
@@ -177,7 +179,7 @@ pub struct ServeArgs {
     /// How long a finished job and its result are kept (e.g. 24h, 7d).
     #[arg(long, env = "CARCASS_JOB_RETENTION", default_value_t = DEFAULT_JOB_RETENTION)]
     pub job_retention: DurationArg,
-    /// Largest factorization a job may need, MiB.
+    /// The most a job may allocate by its grid's memory bound, MiB.
     #[arg(long, env = "CARCASS_JOB_MEMORY_MIB", default_value_t = DEFAULT_JOB_MEMORY_MIB)]
     pub job_memory_mib: u64,
     /// Largest request body, KiB.

@@ -25,7 +25,7 @@ pub const PROBLEM_TYPES: &[(&str, u16, &str)] = &[
     ("invalid-body", 422, "a field of the body is wrong; `field` names it"),
     ("invalid-query", 422, "a query parameter is wrong; `field` names it"),
     ("invalid-spec", 422, "the tire spec is not a tire; `field` names the JSON path"),
-    ("grid-too-large", 422, "the grid's factorization exceeds the memory budget"),
+    ("grid-too-large", 422, "the grid's memory bound (system, solve, report) exceeds the budget"),
     ("unrestrained", 422, "the supports leave a rigid motion free"),
     ("not-converged", 422, "a nonlinear solve did not converge"),
     ("singular", 422, "the stiffness is singular"),

@@ -22,7 +22,7 @@ use super::answer::{answer, figure, figure_name};
 use super::cache::{Lookup, ReportKey, SystemKey};
 use super::error::{ApiError, Problem};
 use super::extract::{Body, PathParams, Query};
-use super::input::{positive, resolve_grid, RequestPart};
+use super::input::{inflation_bytes, positive, resolve_grid, RequestPart};
 use super::tires::TireEntry;
 use super::AppState;
 use crate::figures::{inflation_figures, FIGURES, LOADED_FIGURES};
@@ -176,6 +176,7 @@ pub async fn inflate_query(
 ) -> Result<Response, ApiError> {
     let tire = state.tires.require(&id)?;
     let route: Route = q.route.unwrap_or_default().into();
+    let detail = q.detail.unwrap_or_default();
     let inflation = Inflation {
         pressure: positive(q.pressure, "pressure", RequestPart::Query)?,
         grid: resolve_grid(
@@ -185,9 +186,10 @@ pub async fn inflate_query(
             route,
             RequestPart::Query,
             state.settings.cache_bytes,
+            |g| inflation_bytes(&tire.tire, g, route, detail),
         )?,
         route,
-        detail: q.detail.unwrap_or_default(),
+        detail,
         model: model(q.model.unwrap_or_default(), route, RequestPart::Query)?,
     };
     inflate(state, tire, inflation).await
@@ -219,6 +221,7 @@ pub async fn inflate_body(
             route,
             RequestPart::Body,
             state.settings.cache_bytes,
+            |g| inflation_bytes(&tire.tire, g, route, req.detail),
         )?,
         route,
         detail: req.detail,
@@ -309,6 +312,7 @@ pub async fn plot(
         route,
         RequestPart::Query,
         state.settings.cache_bytes,
+        |g| inflation_bytes(&tire.tire, g, route, Detail::Profile),
     )?;
     let key = SystemKey {
         tire: Arc::clone(&tire.id),

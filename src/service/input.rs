@@ -3,7 +3,10 @@
 
 use super::error::ApiError;
 use super::tires::TireEntry;
+use crate::report::{report_bytes, Detail, JsonStyle};
+use carcass_core::grid::memory::{sum, Loading};
 use carcass_core::grid::{Grid, Route};
+use carcass_core::tire::Tire;
 
 /// The part of a request an input came in, for the error's field path and type.
 #[derive(Clone, Copy)]
@@ -33,7 +36,70 @@ pub fn positive(value: f64, field: &str, part: RequestPart) -> Result<f64, ApiEr
     }
 }
 
-/// The grid of a request, checked, and within the request path's budget.
+/// Most plies of any region of `tire`'s laminate (an isotropic wall or a 6 x 6 ABD
+/// reports as one): what a profile's ply stresses hold per node.
+pub fn plies(tire: &Tire) -> usize {
+    tire.laminate
+        .regions()
+        .iter()
+        .map(|r| r.2.plies_list().len().max(1))
+        .max()
+        .unwrap_or(1)
+}
+
+/// Bound of the memory of a linear inflation of `tire` on `grid` by `route`: the system
+/// of every harmonic, the pressure's solve and its report at `detail`, as the service
+/// writes it.
+pub fn inflation_bytes(tire: &Tire, grid: &Grid, route: Route, detail: Detail) -> u64 {
+    sum(&[
+        grid.memory_bytes(route, Loading::Axisymmetric),
+        report_bytes(
+            grid,
+            detail,
+            Loading::Axisymmetric,
+            plies(tire),
+            JsonStyle::Compact,
+        ),
+    ])
+}
+
+/// Bound of the memory of a solve job of `loads` on `grid` by `route`: the system, the
+/// solve, its report at `detail`, and the result's compressed copy (at most its JSON
+/// once more).
+pub fn solve_job_bytes(
+    tire: &Tire,
+    grid: &Grid,
+    route: Route,
+    loads: &carcass_core::tire::Loads,
+    detail: Detail,
+) -> u64 {
+    let loading = if loads.is_axisymmetric() {
+        Loading::Axisymmetric
+    } else {
+        Loading::General
+    };
+    let report = report_bytes(grid, detail, loading, plies(tire), JsonStyle::Compact);
+    sum(&[grid.memory_bytes(route, loading), report, report])
+}
+
+/// Bound of the memory of an axle-force answer before its contact window is known: the
+/// prepared contact ([`Grid::contact_bytes`]) and the loaded profile's solve and report.
+pub fn axle_bytes(tire: &Tire, grid: &Grid, route: Route) -> u64 {
+    sum(&[
+        grid.contact_bytes(route),
+        grid.solve_bytes(route, Loading::General),
+        report_bytes(
+            grid,
+            Detail::Profile,
+            Loading::General,
+            plies(tire),
+            JsonStyle::Compact,
+        ),
+    ])
+}
+
+/// The grid of a request, checked, and within the request path's budget: `need` is
+/// the bound of what the request allocates on it.
 pub fn resolve_grid(
     tire: &TireEntry,
     n_phi: Option<usize>,
@@ -41,6 +107,7 @@ pub fn resolve_grid(
     route: Route,
     part: RequestPart,
     budget: u64,
+    need: impl FnOnce(&Grid) -> u64,
 ) -> Result<Grid, ApiError> {
     let (n_phi, n_xi) = (
         n_phi.unwrap_or(tire.grid.n_phi),
@@ -55,6 +122,6 @@ pub fn resolve_grid(
             other => other.into(),
         })?,
     };
-    grid.check_budget(route, budget)?;
+    grid.check_memory(route, need(&grid), budget)?;
     Ok(grid)
 }

@@ -185,8 +185,15 @@ impl AppState {
     ) -> Result<(Arc<RoadContact>, Lookup), ApiError> {
         let key = ContactKey::new(Arc::clone(&tire.id), pressure, &setup);
         let (tire, hook) = (Arc::clone(tire), self.build_hook.clone());
+        let budget = self.settings.contact_cache_bytes;
         self.built(&self.contacts, key, "contact_build", move || {
-            RoadContact::build(&tire.tire, pressure, &setup, &mut request_progress(&hook))
+            RoadContact::build_within(
+                &tire.tire,
+                pressure,
+                &setup,
+                budget,
+                &mut request_progress(&hook),
+            )
         })
         .await
     }

@@ -3,7 +3,7 @@
 use crate::report::Detail;
 use crate::service::axle::contact_setup;
 use crate::service::error::ApiError;
-use crate::service::input::{positive, RequestPart};
+use crate::service::input::{axle_bytes, positive, solve_job_bytes, RequestPart};
 use crate::service::store::JobKind;
 use crate::service::tires::Tires;
 use crate::spec::{GridSpec, LoadsSpec, ModelSpec, RouteSpec, TireSpec};
@@ -255,7 +255,8 @@ impl JobRequest {
             .collect())
     }
 
-    /// Validates the request as the worker will run it; `budget` bounds the factorization.
+    /// Validates the request as the worker will run it; `budget` bounds what its solve
+    /// allocates (`grid::memory`).
     pub fn check(&self, budget: u64) -> Result<Checked, ApiError> {
         let spec = self.spec()?;
         if let Some(field) = self.stray_field() {
@@ -272,7 +273,6 @@ impl JobRequest {
             None => spec.grid().map_err(|e| ApiError::from(e).within("spec"))?,
         };
         let route: Route = self.route.into();
-        grid.check_budget(route, budget)?;
         let setup = || {
             contact_setup(
                 grid,
@@ -324,6 +324,16 @@ impl JobRequest {
                 model: self.model,
             },
         };
+        let need = match &plan {
+            Plan::Solve { loads, detail, .. } => {
+                solve_job_bytes(&tire, &grid, route, loads, *detail)
+            }
+            // A sweep prepares one contact at a time (its window is checked when known).
+            Plan::LoadDeflection { .. } | Plan::StiffnessVsPressure { .. } => {
+                axle_bytes(&tire, &grid, route)
+            }
+        };
+        grid.check_memory(route, need, budget)?;
         Ok(Checked {
             tire,
             tire_id: spec.id().into(),

@@ -49,7 +49,7 @@
 pub mod pg;
 pub mod sqlite;
 
-mod codec;
+pub mod codec;
 
 use super::error::Problem;
 use crate::report::Detail;

@@ -152,6 +152,20 @@ impl RoadContact {
         setup: &ContactSetup,
         progress: &mut dyn Progress,
     ) -> Result<Self> {
+        Self::build_within(tire, pressure, setup, u64::MAX, progress)
+    }
+
+    /// As [`RoadContact::build`], refused with [`CoreError::GridTooLarge`] once the
+    /// candidate window is known, before its compliance is computed, when the
+    /// contact's memory bound (`Grid::contact_bytes` and
+    /// `grid::memory::contact_window_bytes`) exceeds `budget` bytes.
+    pub fn build_within(
+        tire: &Tire,
+        pressure: f64,
+        setup: &ContactSetup,
+        budget: u64,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
         let ContactSetup {
             grid,
             route,
@@ -194,6 +208,18 @@ impl RoadContact {
         }
         let (candidates, free_radius) =
             window::candidates(&system.mesh, &inflation, tread_offset, max_deflection)?;
+        let mut window_nodes: Vec<usize> = candidates.iter().map(|c| c.i).collect();
+        window_nodes.sort_unstable();
+        window_nodes.dedup();
+        let need = crate::grid::memory::sum(&[
+            grid.contact_bytes(route),
+            crate::grid::memory::contact_window_bytes(
+                &grid,
+                candidates.len() as u64,
+                window_nodes.len() as u64,
+            ),
+        ]);
+        grid.check_memory(route, need, budget)?;
         let (compliance, compliance_residual) =
             compliance::compliance(&system, &candidates, progress)?;
         let mut contact = Self {

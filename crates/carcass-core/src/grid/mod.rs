@@ -28,9 +28,15 @@
 //!   two point loads converges at second order to 100000 stations with its
 //!   backward error at 1e-16. [`MAX_N_XI`] is that verified range. The direct route
 //!   couples all harmonics into one system whose conditioning grows like `n_xi^4`
-//!   too, but its memory cost stops it (`check_budget`) thousands of stations
+//!   too, but its memory cost stops it (`check_memory`) thousands of stations
 //!   before that matters.
+//!
+//! # Memory
+//! [`memory`] bounds what a solve on a grid allocates, part by part, from the sizes
+//! of what it builds; the service and the command line refuse a grid whose bound
+//! exceeds their budget before anything is allocated.
 
+pub mod memory;
 pub mod spacing;
 
 use crate::error::{CoreError, Result};
@@ -127,35 +133,29 @@ impl Grid {
         self.n_xi / 2 + 1
     }
 
-    /// Bytes a factorization on this grid holds, by route (an upper estimate;
-    /// `u64::MAX` should the product overflow).
+    /// Bytes a factorized system on this grid holds, by route: the mesh, the
+    /// operator, the harmonic matrices and the factorization of every harmonic (an
+    /// upper bound, [`memory`]; `u64::MAX` should a product overflow).
     pub fn factorization_bytes(&self, route: Route) -> u64 {
-        let n = (self.n_phi as u64).saturating_mul(3).saturating_add(2);
-        match route {
-            // Banded LU per harmonic: (3 kb + 1) x n complex entries, plus the matrices.
-            Route::Fourier => [
-                self.harmonics() as u64,
-                n,
-                3 * crate::shell::HALF_BANDWIDTH as u64 + 1,
-                16 * 2,
-            ]
-            .into_iter()
-            .try_fold(1u64, u64::checked_mul)
-            .unwrap_or(u64::MAX),
-            // Sparse Cholesky of a periodic 2-D grid fills like N log2 N; 450 bytes per
-            // N log2 N is 10-15% above the whole-process peaks measured here
-            // (199 MiB at 61 x 180, 855 MiB at 121 x 360).
-            // (A float-to-integer cast saturates.)
-            Route::Direct => {
-                let total = n as f64 * self.n_xi as f64;
-                (450.0 * total * total.log2()) as u64
-            }
-        }
+        let h = self.harmonics() as u64;
+        memory::sum(&[
+            self.mesh_bytes(),
+            self.operator_bytes(false),
+            self.harmonic_matrix_bytes(h),
+            self.factor_bytes(route, h),
+        ])
     }
 
-    /// Checks the factorization fits in `budget` bytes.
+    /// Checks a system and one solve of any loads on this grid fit in `budget`
+    /// bytes ([`Grid::memory_bytes`]).
     pub fn check_budget(&self, route: Route, budget: u64) -> Result<()> {
-        let need = self.factorization_bytes(route);
+        let need = self.memory_bytes(route, memory::Loading::General);
+        self.check_memory(route, need, budget)
+    }
+
+    /// Checks that `need` bytes (a bound of what a solve on this grid by `route`
+    /// allocates) fit in `budget`.
+    pub fn check_memory(&self, route: Route, need: u64, budget: u64) -> Result<()> {
         if need > budget {
             return Err(CoreError::GridTooLarge {
                 n_phi: self.n_phi,
@@ -204,20 +204,30 @@ mod tests {
         assert!(Grid::new(MAX_N_PHI, MAX_N_XI, "grid").is_ok());
     }
 
-    /// The memory estimate of the largest grid is exact arithmetic on both routes,
+    /// The memory estimates of the largest grid are exact arithmetic on both routes,
     /// and a product that would overflow saturates instead of wrapping.
     #[test]
     fn memory_estimates_do_not_wrap() {
         let g = Grid::new(MAX_N_PHI, MAX_N_XI, "grid").unwrap();
         let fourier = g.factorization_bytes(Route::Fourier);
-        assert_eq!(fourier, 50_001 * 6005 * 25 * 32);
+        // The harmonic matrices alone: 50001 harmonics of 6005 unknowns, 17 complex
+        // entries a row.
+        assert!(fourier > 50_001 * 6005 * 17 * 16, "{fourier}");
+        assert!(fourier < u64::MAX / 1024, "{fourier}");
         assert!(g.factorization_bytes(Route::Direct) > fourier);
+        for loading in [memory::Loading::Axisymmetric, memory::Loading::General] {
+            assert!(g.memory_bytes(Route::Direct, loading) < u64::MAX / 1024);
+        }
         let absurd = Grid {
             n_phi: usize::MAX,
             n_xi: usize::MAX / 4,
         };
         assert_eq!(absurd.factorization_bytes(Route::Fourier), u64::MAX);
         assert_eq!(absurd.factorization_bytes(Route::Direct), u64::MAX);
+        assert_eq!(
+            absurd.memory_bytes(Route::Fourier, memory::Loading::General),
+            u64::MAX
+        );
         assert!(absurd.check_budget(Route::Fourier, 1 << 30).is_err());
     }
 }

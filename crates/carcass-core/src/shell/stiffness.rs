@@ -106,9 +106,19 @@ impl Operator {
         blocks
     }
 
-    /// Bytes this operator holds (for cache budgets).
+    /// Bytes this operator holds (for cache budgets): the strain records, stresses and
+    /// geometric stiffnesses of its state, and the pressure's node displacements.
     pub fn bytes(&self) -> usize {
-        self.state.strains.len() * std::mem::size_of::<super::strain::StrainValues>()
-            + self.state.stress.len() * 16
+        use std::mem::size_of;
+        let st = &self.state;
+        let boxes = st.geometric.iter().filter(|g| g.is_some()).count();
+        st.strains.capacity() * size_of::<super::strain::StrainValues>()
+            + st.stress.capacity() * size_of::<[f64; 2]>()
+            + st.geometric.capacity() * size_of::<Option<Box<[f64; 144]>>>()
+            + boxes * size_of::<[f64; 144]>()
+            + self
+                .pressure
+                .as_ref()
+                .map_or(0, |(_, u)| u.capacity() * size_of::<Vector3<f64>>())
     }
 }

@@ -168,12 +168,15 @@ impl System {
         self.mesh.grid
     }
 
-    /// Bytes this system holds (for cache budgets).
+    /// Bytes this system holds (for cache budgets): the mesh (its bound,
+    /// `Grid::mesh_bytes`), the operator, the harmonic matrices and the factorization.
     pub fn bytes(&self) -> usize {
         let band = |b: &Band<Complex64>| b.n * (2 * b.kb + 1) * 16;
         let k: usize = self.harmonics.iter().map(band).sum();
         let m = self.operator.bytes();
-        k + m
+        let mesh = usize::try_from(self.mesh.grid.mesh_bytes()).unwrap_or(usize::MAX);
+        mesh + k
+            + m
             + match &self.factor {
                 Factor::Fourier(f) => f.bytes(),
                 Factor::Direct(d) => d.bytes(),
