@@ -498,6 +498,7 @@ fn init_logging(format: LogFormat) {
 
 /// `carcass serve`: runs the service until SIGINT or SIGTERM.
 pub fn run(args: ServeArgs) -> anyhow::Result<()> {
+    super::heap::tune();
     init_logging(args.log_format);
     let settings = Settings::from(&args);
     let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -27,6 +27,7 @@
 //! - [`metrics`]: Prometheus figures; [`openapi`]: the generated API description.
 //! - [`probe`]: `carcass probe`, the container image's health check.
 //! - [`clock`]: wall-clock timestamps as stored and shown.
+//! - [`heap`]: the allocator's settings for a long-running server.
 
 pub mod access;
 pub mod answer;
@@ -40,6 +41,7 @@ pub mod connections;
 pub mod error;
 pub mod extract;
 pub mod health;
+pub mod heap;
 pub mod inflation;
 pub mod input;
 pub mod jobs;
