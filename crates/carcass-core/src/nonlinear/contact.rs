@@ -72,7 +72,7 @@ use crate::solve::{fixed_dofs, rigid};
 use crate::tire::{Loads, Tire};
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::Side;
 use nalgebra::{Matrix3, Vector3};
 use std::sync::OnceLock;
@@ -122,6 +122,8 @@ pub struct NonlinearRoad {
     /// Symbolic factorizations of the reduced (Cholesky) and the saddle-point
     /// (LU) matrices, each of one pattern for every state and active set.
     symbolic_llt: Option<SymbolicLlt<usize>>,
+    /// The reduced matrix's pattern and the order its entries are visited in.
+    reduced_pattern: Option<ReducedPattern>,
     symbolic_lu: OnceLock<std::result::Result<SymbolicLu<usize>, String>>,
     /// Which linear solver Newton's steps use.
     pub solver: LinearSolver,
@@ -304,6 +306,14 @@ pub enum LinearSolver {
     SaddlePoint,
 }
 
+/// The fixed pattern of the reduced matrix: its structure, and where each visited
+/// entry goes in it.
+struct ReducedPattern {
+    symbolic: SymbolicSparseColMat<usize>,
+    order: Argsort<usize>,
+    len: usize,
+}
+
 /// A factorized Newton system.
 enum Factor {
     /// Cholesky of the reduced tangent, for `active`.
@@ -470,6 +480,7 @@ impl NonlinearRoad {
             edges,
             offsets,
             symbolic_llt: None,
+            reduced_pattern: None,
             symbolic_lu: OnceLock::new(),
             solver,
             table: Vec::new(),
@@ -482,11 +493,12 @@ impl NonlinearRoad {
             rate: None,
         };
         let (_, _, k, _) = road.forces(&start.q, true);
-        let pattern = road.reduced_matrix(k.as_ref().expect("tangent asked"), &vec![false; m])?;
+        let pattern = road.pattern(k.as_ref().expect("tangent asked"))?;
         road.symbolic_llt = Some(
-            SymbolicLlt::try_new(pattern.symbolic(), Side::Lower)
+            SymbolicLlt::try_new(pattern.symbolic.as_ref(), Side::Lower)
                 .map_err(|e| CoreError::Factorization(format!("symbolic Cholesky: {e:?}")))?,
         );
+        road.reduced_pattern = Some(pattern);
         road.table.push(start);
         road.walk(progress)?;
         Ok(road)
@@ -750,21 +762,52 @@ impl NonlinearRoad {
     /// The tangent with each candidate's unknowns turned into global components
     /// (`M K M^T` on its blocks, `M = R_j B_i`), an active candidate's normal
     /// unknown and the supports' unknowns decoupled to an identity row, lower
-    /// triangle only. Every entry of the pattern is kept, zero or not.
+    /// triangle only. Every entry of the pattern is kept, zero or not, so the
+    /// pattern (and its order of values) is computed once, with the road.
     fn reduced_matrix(
         &self,
         k: &StationMatrix,
         active: &[bool],
     ) -> Result<SparseColMat<usize, f64>> {
+        let pattern = self.reduced_pattern.as_ref().expect("built with the road");
+        let mut values = Vec::with_capacity(pattern.len);
+        self.reduced_entries(k, active, |_, _, v| values.push(v));
+        SparseColMat::new_from_argsort(pattern.symbolic.clone(), &pattern.order, &values)
+            .map_err(|e| CoreError::Factorization(format!("{e:?}")))
+    }
+
+    /// The pattern of [`reduced_matrix`](Self::reduced_matrix), from the entries
+    /// it visits.
+    fn pattern(&self, k: &StationMatrix) -> Result<ReducedPattern> {
+        let mut indices = Vec::new();
+        self.reduced_entries(k, &vec![false; self.candidates.len()], |row, col, _| {
+            indices.push(Pair::new(row, col))
+        });
+        let n = self.q0.len();
+        let (symbolic, order) = SymbolicSparseColMat::try_new_from_indices(n, n, &indices)
+            .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
+        Ok(ReducedPattern {
+            symbolic,
+            order,
+            len: indices.len(),
+        })
+    }
+
+    /// Visits every entry of the reduced matrix as (row, column, value), in an
+    /// order that depends on the grid and the candidates only.
+    fn reduced_entries(
+        &self,
+        k: &StationMatrix,
+        active: &[bool],
+        mut visit: impl FnMut(usize, usize, f64),
+    ) {
         let (n_xi, nd, n_phi) = (self.mesh.grid.n_xi, self.mesh.n_dof(), self.mesh.grid.n_phi);
-        let n = n_xi * nd;
         let frame = |j: usize, i: usize| self.slot[j * n_phi + i].map(|c| self.frames[c]);
         let decoupled = |j: usize, i: usize, c: usize| {
             self.fixed[j * nd + dof(i, c)]
                 || (c == 0 && self.slot[j * n_phi + i].is_some_and(|kk| active[kk]))
         };
         let reach = HALF_NODES;
-        let mut t = Vec::with_capacity(n * 60);
         for j in 0..n_xi {
             for (d, block) in k.blocks[j].iter().enumerate() {
                 let jj = (j as i64 + d as i64 - 2).rem_euclid(n_xi as i64) as usize;
@@ -789,7 +832,7 @@ impl NonlinearRoad {
                                 } else {
                                     g[(a, b)]
                                 };
-                                t.push(Triplet::new(row, col, v));
+                                visit(row, col, v);
                             }
                         }
                     }
@@ -804,13 +847,10 @@ impl NonlinearRoad {
                     Some((i, c)) => decoupled(j, i, c),
                     None => self.fixed[g],
                 };
-                if on {
-                    t.push(Triplet::new(g, g, 1.0));
-                }
+                // Every diagonal is in the pattern; a decoupled one holds 1.
+                visit(g, g, if on { 1.0 } else { 0.0 });
             }
         }
-        SparseColMat::try_new_from_triplets(n, n, &t)
-            .map_err(|e| CoreError::Factorization(format!("{e:?}")))
     }
 
     /// `w' = T^T w`: each candidate's node components turned into global ones.
