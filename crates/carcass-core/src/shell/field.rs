@@ -295,6 +295,7 @@ pub fn evaluate(mesh: &Mesh, q: &[f64], want_tangent: bool) -> FieldEvaluation {
     }
     if let Some(t) = tangent.as_mut() {
         let columns: Vec<Columns> = (0..n_loc).map(|l| columns(scheme, l)).collect();
+        let mut scratch = (Vec::new(), Vec::new());
         for j in 0..n_xi {
             for l in 0..n_loc {
                 let idx = j * n_loc + l;
@@ -302,7 +303,7 @@ pub fn evaluate(mesh: &Mesh, q: &[f64], want_tangent: bool) -> FieldEvaluation {
                     continue;
                 }
                 let sv = scheme.locations[l].strains(&deltas(scheme, l, j, q, n_xi, nd));
-                add_geometric(&columns[l], &sv, sigma[idx], j, t, n_xi);
+                add_geometric(&columns[l], &sv, sigma[idx], j, t, n_xi, &mut scratch);
             }
         }
     }
@@ -383,21 +384,26 @@ fn scatter(t: &mut StationMatrix, block: &[f64], j: usize, base: usize, n_xi: us
     }
 }
 
-/// Of each kinematic component of a location, the (station offset, unknown, value)
-/// it is made of: the same at every station.
-type Columns = Vec<Vec<(i64, usize, f64)>>;
+/// The kinematic vectors of a location as a dense map from the unknowns they are
+/// made of: `kin = L x`, with `x` the location's distinct (station offset, unknown)
+/// pairs. The same at every station.
+struct Columns {
+    unknowns: Vec<(i64, usize)>,
+    /// `L` row-major, `3 nk` rows by `unknowns.len()` columns.
+    l: Vec<f64>,
+}
 
 /// The [`Columns`] of location `l`.
 fn columns(scheme: &Scheme, l: usize) -> Columns {
     let real = &scheme.real[l];
     let nk = real.len();
-    let mut cols: Columns = vec![Vec::new(); 3 * nk];
+    let mut entries: Vec<(usize, (i64, usize), f64)> = Vec::new();
     for (k, rk) in real.iter().enumerate() {
         for (node, offset, m) in &rk.blocks {
             for r in 0..3 {
                 for c in 0..3 {
                     if m[(r, c)] != 0.0 {
-                        cols[3 * k + r].push((*offset, dof(*node, c), m[(r, c)]));
+                        entries.push((3 * k + r, (*offset, dof(*node, c)), m[(r, c)]));
                     }
                 }
             }
@@ -406,12 +412,21 @@ fn columns(scheme: &Scheme, l: usize) -> Columns {
         if let Some((d, vec)) = rk.director {
             for r in 0..3 {
                 if vec[r] != 0.0 {
-                    cols[3 * k + r].push((0, d, vec[r]));
+                    entries.push((3 * k + r, (0, d), vec[r]));
                 }
             }
         }
     }
-    cols
+    let mut unknowns: Vec<(i64, usize)> = entries.iter().map(|e| e.1).collect();
+    unknowns.sort_unstable();
+    unknowns.dedup();
+    let u = unknowns.len();
+    let mut lmat = vec![0.0; 3 * nk * u];
+    for (row, key, v) in entries {
+        let col = unknowns.binary_search(&key).expect("listed");
+        lmat[row * u + col] += v;
+    }
+    Columns { unknowns, l: lmat }
 }
 
 /// Adds `L^T (sum_s sigma_s H_s) L` of a location with columns `cols` at station `j`.
@@ -422,25 +437,54 @@ fn add_geometric(
     j: usize,
     t: &mut StationMatrix,
     n_xi: usize,
+    scratch: &mut (Vec<f64>, Vec<f64>),
 ) {
-    let nk = cols.len() / 3;
+    let u = cols.unknowns.len();
+    let nk3 = cols.l.len() / u.max(1);
     let mut h = [0.0f64; 144];
     for s in 0..sv.count {
         for (x, y) in h.iter_mut().zip(sv.hess[s].iter()) {
             *x += sigma[s] * y;
         }
     }
-    for a in 0..3 * nk {
-        for b in 0..3 * nk {
+    // hl = H L (nk3 x u), then L^T hl (u x u), scattered once.
+    let (hl, kl) = scratch;
+    hl.clear();
+    hl.resize(nk3 * u, 0.0);
+    kl.clear();
+    kl.resize(u * u, 0.0);
+    for a in 0..nk3 {
+        for b in 0..nk3 {
             let hab = h[a * 12 + b];
             if hab == 0.0 {
                 continue;
             }
-            for &(o1, p, x) in &cols[a] {
-                let ja = (j as i64 + o1).rem_euclid(n_xi as i64) as usize;
-                for &(o2, q, y) in &cols[b] {
-                    t.add(ja, o2 - o1, p, q, hab * x * y);
-                }
+            let lb = &cols.l[b * u..(b + 1) * u];
+            let out = &mut hl[a * u..(a + 1) * u];
+            for (o, x) in out.iter_mut().zip(lb) {
+                *o += hab * x;
+            }
+        }
+    }
+    for a in 0..nk3 {
+        let la = &cols.l[a * u..(a + 1) * u];
+        let ha = &hl[a * u..(a + 1) * u];
+        for (p, &x) in la.iter().enumerate() {
+            if x == 0.0 {
+                continue;
+            }
+            let out = &mut kl[p * u..(p + 1) * u];
+            for (o, y) in out.iter_mut().zip(ha) {
+                *o += x * y;
+            }
+        }
+    }
+    for (p, &(o1, pp)) in cols.unknowns.iter().enumerate() {
+        let ja = (j as i64 + o1).rem_euclid(n_xi as i64) as usize;
+        for (q, &(o2, qq)) in cols.unknowns.iter().enumerate() {
+            let v = kl[p * u + q];
+            if v != 0.0 {
+                t.add(ja, o2 - o1, pp, qq, v);
             }
         }
     }
