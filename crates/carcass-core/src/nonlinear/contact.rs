@@ -551,7 +551,7 @@ impl NonlinearRoad {
     }
 
     /// Bytes held, for cache budgets: the table, the symbolic factorization's
-    /// estimate and the inflated state.
+    /// estimate, the reduced matrix's pattern and the inflated state.
     pub fn bytes(&self) -> usize {
         let n = self.q0.len();
         self.table.iter().map(|s| (s.q.len() + s.lambda.len()) * 8).sum::<usize>()
@@ -559,6 +559,10 @@ impl NonlinearRoad {
             + self.candidates.len() * (std::mem::size_of::<Candidate>() + 24)
             // The LU's fill: about 60 entries per unknown on these grids.
             + n * 60 * 16
+            // The reduced matrix's pattern and the order of its entries.
+            + self.reduced_pattern.as_ref().map_or(0, |p| {
+                (p.len + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * 8
+            })
     }
 
     /// Deflections of the settled states of the table.
