@@ -187,12 +187,7 @@ async fn a_pressure_beyond_the_strain_range_is_refused_with_the_largest_it_carri
     let mut spec = brewer();
     spec["loads"]["pressure"] = json!(1e308);
     let job = json!({ "spec": spec, "grid": { "n_phi": 31, "n_xi": 24 } });
-    let r = s.post("/v1/jobs", &job).await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let job_id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let job_id = s.submit(&job).await;
     let done = s.finished_job(&job_id, Duration::from_secs(120)).await;
     assert_eq!(done["state"], "failed", "{done}");
     assert_eq!(
@@ -394,12 +389,7 @@ async fn an_answer_over_the_response_limit_points_to_the_job_route() {
         "{detail}"
     );
     let job = json!({ "tire_id": id, "grid": { "n_phi": 31, "n_xi": 24 }, "detail": "full" });
-    let r = s.post("/v1/jobs", &job).await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let job_id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let job_id = s.submit(&job).await;
     let done = s.finished_job(&job_id, Duration::from_secs(120)).await;
     assert_eq!(done["state"], "succeeded", "{done}");
     let result = s.get(&format!("/v1/jobs/{job_id}/result")).await;
@@ -486,12 +476,7 @@ async fn a_sweep_pressure_beyond_the_strain_range_is_named_by_its_index() {
         "vertical_load": 1000,
         "grid": { "n_phi": 31, "n_xi": 90 },
     });
-    let r = s.post("/v1/jobs", &job).await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let job_id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
+    let job_id = s.submit(&job).await;
     let done = s.finished_job(&job_id, Duration::from_secs(120)).await;
     assert_eq!(done["state"], "failed", "{done}");
     assert_eq!(

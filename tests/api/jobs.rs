@@ -83,24 +83,16 @@ async fn loaded_tire_sweeps_run_as_jobs() {
     }
 
     // Stiffness against pressure, of a spec given whole.
-    let r = s
-        .post(
-            "/v1/jobs",
-            &json!({
-                "kind": "stiffness-vs-pressure",
-                "spec": brewer(),
-                "pressures": [50, 95, 150],
-                "vertical_load": 2000,
-                "max_deflection": 1.5,
-                "grid": grid,
-            }),
-        )
+    let job_id = s
+        .submit(&json!({
+            "kind": "stiffness-vs-pressure",
+            "spec": brewer(),
+            "pressures": [50, 95, 150],
+            "vertical_load": 2000,
+            "max_deflection": 1.5,
+            "grid": grid,
+        }))
         .await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let job_id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
     let done = s.finished_job(&job_id, Duration::from_secs(60)).await;
     assert_eq!(done["state"], "succeeded", "{done}");
     assert_eq!(done["timings"]["stages"]["cached_factorization"], false);
@@ -390,17 +382,9 @@ async fn jobs_are_cancelled_queued_or_running_and_a_failing_solve_fails_its_job(
     spec["supports"] = json!({ "start": "free", "end": "free" });
     spec["loads"] =
         json!({ "point": [{ "s": 8.0, "xi_deg": 0.0, "force": { "normal": -100.0 } }] });
-    let r = s
-        .post(
-            "/v1/jobs",
-            &json!({ "spec": spec, "grid": { "n_phi": 21, "n_xi": 12 } }),
-        )
+    let id = s
+        .submit(&json!({ "spec": spec, "grid": { "n_phi": 21, "n_xi": 12 } }))
         .await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
     let failed = s.finished_job(&id, Duration::from_secs(60)).await;
     assert_eq!(failed["state"], "failed", "{failed}");
     assert_eq!(failed["error"]["type"], "urn:carcass:problem:unrestrained");
@@ -506,12 +490,7 @@ async fn a_nonlinear_solve_job_is_the_nonlinear_inflation() {
     let s = Server::start(settings(dir.path())).await;
     let mut job = fast_job("nonlinear solve");
     job["model"] = json!("nonlinear");
-    let r = s.post("/v1/jobs", &job).await;
-    assert_eq!(r.status(), StatusCode::ACCEPTED);
-    let id = r.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_owned();
+    let id = s.submit(&job).await;
     let done = s.finished_job(&id, Duration::from_secs(120)).await;
     assert_eq!(done["state"], "succeeded", "{done}");
     let report: Value = s

@@ -156,6 +156,16 @@ impl Server {
             .unwrap()
     }
 
+    /// Submits a job, which must be accepted, and returns its id.
+    pub async fn submit(&self, job: &Value) -> String {
+        let r = self.post("/v1/jobs", job).await;
+        assert_eq!(r.status(), StatusCode::ACCEPTED);
+        r.json::<Value>().await.unwrap()["id"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    }
+
     pub async fn create_brewer(&self) -> String {
         let r = self.post("/v1/tires", &brewer()).await;
         assert!(r.status().is_success(), "{}", r.status());
