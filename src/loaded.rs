@@ -55,7 +55,9 @@ impl Prepared {
     /// Inflates `tire` to `pressure` and prepares it for `setup`'s window by `model`;
     /// the linear prepared contact is refused ([`CoreError::GridTooLarge`]) once its
     /// window is known, before its compliance is computed, when its memory bound
-    /// exceeds `budget` bytes ([`RoadContact::build_within`]).
+    /// exceeds `budget` bytes ([`RoadContact::build_within`]); the nonlinear road
+    /// when its bound does, or its saddle-point LU would take it past `budget`
+    /// ([`NonlinearRoad::build_within`]).
     pub fn build(
         tire: &Tire,
         pressure: f64,
@@ -68,10 +70,11 @@ impl Prepared {
             ModelSpec::Linear => Self::Linear(Arc::new(RoadContact::build_within(
                 tire, pressure, setup, budget, progress,
             )?)),
-            ModelSpec::Nonlinear => Self::Nonlinear(Arc::new(NonlinearRoad::build(
+            ModelSpec::Nonlinear => Self::Nonlinear(Arc::new(NonlinearRoad::build_within(
                 tire,
                 pressure,
                 &RoadSetup::of(setup),
+                budget,
                 progress,
             )?)),
         })

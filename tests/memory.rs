@@ -25,6 +25,7 @@ use carcass_core::progress::Silent;
 use carcass_core::solution::Solution;
 use carcass_core::solve::System;
 use carcass_core::tire::{Loads, PointLoad, Tire};
+use carcass_core::CoreError;
 use std::alloc::{GlobalAlloc, Layout, System as Heap};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 
@@ -270,33 +271,18 @@ fn a_systems_cache_weight_covers_what_it_holds() {
 /// allocate within the bound a nonlinear sweep is admitted on, on a long meridian, a
 /// long circumference and a square grid, by the default linear solver (Cholesky of
 /// the reduced tangent). The factor's fill on larger grids, the loaded tire's
-/// 61 x 180 among them, is bounded in `solve::ordering`'s tests. (The saddle-point
-/// LU, the fallback where the reduced tangent is not positive definite, is not held
-/// to it: 58 MiB on 21 x 36, five times the Cholesky road's.)
+/// 61 x 180 among them, is bounded in `solve::ordering`'s tests. The saddle-point
+/// LU, the fallback where the reduced tangent is not positive definite, adds its
+/// own share, checked when it is first needed
+/// (`a_nonlinear_road_by_its_saddle_point_lu_allocates_within_what_it_is_checked_against`).
 #[test]
 fn a_nonlinear_road_allocates_within_its_memory_bound() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let tire = common::brewer();
-    let window = WindowBounds::of(&tire);
     let mut rows = Vec::new();
     for &(n_phi, n_xi) in &[(41, 24), (15, 90), (21, 36), (31, 60)] {
         let grid = Grid::new(n_phi, n_xi, "grid").unwrap();
-        let setup = RoadSetup {
-            grid,
-            tread_offset: 0.0,
-            max_deflection: window.default,
-            newton: Newton::DEFAULT,
-            solver: LinearSolver::Reduced,
-        };
-        let (m, table) = measured(|| {
-            let road = NonlinearRoad::build(&tire, 95.0, &setup, &mut Silent).unwrap();
-            let s = road.solve(Drive::Deflection(0.5 * window.default)).unwrap();
-            let fields = road.solution(&s);
-            let report =
-                AxleReport::nonlinear(&road, &s, tire.units).with_nonlinear_profile(&road, &fields);
-            assert!(!carcass::finite::to_json(&report).unwrap().is_empty());
-            road.table_deflections().len()
-        });
+        let (m, table, _) = nonlinear_road_peak(&tire, grid, LinearSolver::Reduced);
         rows.push(Row {
             what: format!(
                 "{n_phi} x {n_xi} nonlinear road ({table} states) and an answer with profile"
@@ -304,6 +290,75 @@ fn a_nonlinear_road_allocates_within_its_memory_bound() {
             measured: m,
             bound: nonlinear_axle_bytes(&tire, &grid),
         });
+    }
+    check(&rows);
+}
+
+/// The nonlinear road on `grid` by `solver` over the default window.
+fn road_setup(tire: &Tire, grid: Grid, solver: LinearSolver) -> RoadSetup {
+    RoadSetup {
+        grid,
+        tread_offset: 0.0,
+        max_deflection: WindowBounds::of(tire).default,
+        newton: Newton::DEFAULT,
+        solver,
+    }
+}
+
+/// The heap's peak of the nonlinear road on `grid` by `solver` and one answer on it
+/// with its loaded fields and report; the states of its table, and the saddle-point
+/// LU's share of memory where the LU was needed.
+fn nonlinear_road_peak(tire: &Tire, grid: Grid, solver: LinearSolver) -> (u64, usize, Option<u64>) {
+    let setup = road_setup(tire, grid, solver);
+    let (m, (table, share)) = measured(|| {
+        let road = NonlinearRoad::build(tire, 95.0, &setup, &mut Silent).unwrap();
+        let s = road
+            .solve(Drive::Deflection(0.5 * setup.max_deflection))
+            .unwrap();
+        let fields = road.solution(&s);
+        let report =
+            AxleReport::nonlinear(&road, &s, tire.units).with_nonlinear_profile(&road, &fields);
+        assert!(!carcass::finite::to_json(&report).unwrap().is_empty());
+        (road.table_deflections().len(), road.saddle_point_bytes())
+    });
+    (m, table, share)
+}
+
+/// The nonlinear road and an answer with its profile by the saddle-point LU (the
+/// reference solver, and the fallback where the reduced tangent is not positive
+/// definite), on a square, a long circumference and a long meridian grid, allocate
+/// within what the road is held to once the LU is needed: the road's bound with its
+/// report (`nonlinear_axle_bytes`) and the LU's share, bounded from its symbolic
+/// factorization (`NonlinearRoad::saddle_point_bytes`, `solve::lu`). A budget one
+/// byte short of that refuses the road with `grid-too-large` before the LU is
+/// factorized.
+#[test]
+fn a_nonlinear_road_by_its_saddle_point_lu_allocates_within_what_it_is_checked_against() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let tire = common::brewer();
+    let mut rows = Vec::new();
+    for &(n_phi, n_xi) in &[(21, 36), (15, 90), (41, 12)] {
+        let grid = Grid::new(n_phi, n_xi, "grid").unwrap();
+        let solver = LinearSolver::SaddlePoint;
+        let (m, table, share) = nonlinear_road_peak(&tire, grid, solver);
+        let share = share.expect("the LU was needed");
+        rows.push(Row {
+            what: format!(
+                "{n_phi} x {n_xi} nonlinear road by its saddle-point LU ({table} states, \
+                 LU share {:.2} MiB) and an answer with profile",
+                mib(share)
+            ),
+            measured: m,
+            bound: sum(&[nonlinear_axle_bytes(&tire, &grid), share]),
+        });
+        let short = sum(&[grid.nonlinear_road_bytes(), share]) - 1;
+        let setup = road_setup(&tire, grid, solver);
+        match NonlinearRoad::build_within(&tire, 95.0, &setup, short, &mut Silent) {
+            Err(CoreError::GridTooLarge { route, .. }) => {
+                assert_eq!(route, "nonlinear saddle-point LU")
+            }
+            other => panic!("{n_phi} x {n_xi}: {other:?}"),
+        }
     }
     check(&rows);
 }

@@ -19,7 +19,7 @@ use crate::service::cache::{
     SystemKey,
 };
 use crate::service::error::ApiError;
-use crate::service::input::axle_bytes;
+use crate::service::input::{axle_bytes, nonlinear_axle_bytes};
 use crate::service::store::{JobProgress, StageTimings};
 use crate::spec::ModelSpec;
 use carcass_core::contact::{ContactSetup, Drive, RoadContact};
@@ -373,12 +373,27 @@ impl JobRun<'_> {
             }
             ModelSpec::Nonlinear => {
                 let key = ContactKey::nonlinear(Arc::clone(tire_id), pressure, setup);
+                // As the linear contact: the road may take the budget less the
+                // answer's report, which holds it to that budget where its
+                // saddle-point LU's share is known only once it is needed.
+                let grid = setup.grid;
+                let answer =
+                    nonlinear_axle_bytes(tire, &grid).saturating_sub(grid.nonlinear_road_bytes());
+                let budget = self.budget.saturating_sub(answer);
                 let road = self.prepared(
                     self.caches.map(|c| c.nonlinear),
                     &key,
                     "nonlinear_build",
                     timings,
-                    || NonlinearRoad::build(tire, pressure, &RoadSetup::of(setup), progress),
+                    || {
+                        NonlinearRoad::build_within(
+                            tire,
+                            pressure,
+                            &RoadSetup::of(setup),
+                            budget,
+                            progress,
+                        )
+                    },
                 )?;
                 if let Some(caches) = self.caches {
                     caches.nonlinear.insert(key, Arc::clone(&road));

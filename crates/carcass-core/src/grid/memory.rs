@@ -289,9 +289,11 @@ impl Grid {
     ///
     /// It bounds the default linear solver's steps (the reduced tangent by
     /// Cholesky). The saddle-point LU, the reference and the fallback where that
-    /// tangent is not positive definite, fills far more under faer's own ordering
-    /// (58 MiB against 12 MiB for the whole road on 21 x 36, `tests/memory.rs`) and
-    /// is not bounded here.
+    /// tangent is not positive definite, fills several times more, in an order
+    /// (COLAMD) with no closed form: its share is bounded from its symbolic
+    /// factorization once that is computed, the first time the LU is needed
+    /// (`nonlinear::contact::NonlinearRoad::saddle_point_bytes`, `solve::lu`), and
+    /// the road is held to its budget with it before the numeric factorization.
     pub fn nonlinear_road_bytes(&self) -> u64 {
         let n = self.dofs().saturating_mul(self.stations());
         let kb = HALF_BANDWIDTH as u64;

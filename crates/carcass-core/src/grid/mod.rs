@@ -156,11 +156,16 @@ impl Grid {
     /// Checks that `need` bytes (a bound of what a solve on this grid by `route`
     /// allocates) fit in `budget`.
     pub fn check_memory(&self, route: Route, need: u64, budget: u64) -> Result<()> {
+        self.check_bytes(route.name(), need, budget)
+    }
+
+    /// As [`Grid::check_memory`], for a solve named `route` (the nonlinear road's).
+    pub fn check_bytes(&self, route: &'static str, need: u64, budget: u64) -> Result<()> {
         if need > budget {
             return Err(CoreError::GridTooLarge {
                 n_phi: self.n_phi,
                 n_xi: self.n_xi,
-                route: route.name(),
+                route,
                 needed_mib: need.div_ceil(1 << 20),
                 budget_mib: budget >> 20,
             });

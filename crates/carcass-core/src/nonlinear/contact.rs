@@ -45,7 +45,7 @@
 //! [`crate::solve::ordering`]). The deflection enters linearly, so a
 //! given load costs one more back-substitution. Where Cholesky finds the tangent not
 //! positive definite, the saddle-point system itself is solved by sparse LU with
-//! pivoting ([`LinearSolver::SaddlePoint`]). Either matrix keeps one pattern for
+//! partial pivoting ([`LinearSolver::SaddlePoint`], [`crate::solve::lu`]). Either matrix keeps one pattern for
 //! every state and active set (decoupled or inactive rows keep their entries as
 //! zeros), so its fill-reducing ordering and symbolic factorization are computed
 //! once per tire and reused by every iteration and request. A factorization
@@ -61,6 +61,19 @@
 //! keeps every settled state with its rate. A request starts from the cubic Hermite
 //! interpolation of the two states that bracket its load or deflection, and settles
 //! in a few iterations where the patch changes little between them.
+//!
+//! # Memory
+//! [`NonlinearRoad::build_within`] holds the road to a budget: at once to its bound
+//! ([`Grid::nonlinear_road_bytes`], which counts the reduced tangent's Cholesky
+//! factor from the nested-dissection order), and, the first time the saddle-point
+//! LU is needed (asked for, or where Cholesky finds the tangent not positive
+//! definite), to that bound with the LU's share, counted from its symbolic
+//! factorization ([`crate::solve::lu`]: the left-looking LU, whose factor's
+//! entries George and Ng's bound holds before any value is factorized). Past the
+//! budget the road, or the answer that needed the LU, is refused with
+//! [`CoreError::GridTooLarge`] before the numeric factorization. One factorization
+//! is held at a time: the last one is dropped before the next is made, the rates'
+//! included.
 
 use super::inflation::{inflate, NonlinearInflation};
 use super::statics;
@@ -73,15 +86,14 @@ use crate::progress::{check, Progress};
 use crate::shell::field::{self, StationMatrix};
 use crate::shell::{dof, Mesh, HALF_BANDWIDTH};
 use crate::solution::{Equilibrium, Wrench};
+use crate::solve::lu::{self, SymbolicLu};
 use crate::solve::ordering::{self, Cholesky};
 use crate::solve::{fixed_dofs, rigid};
 use crate::tire::{Loads, Tire};
-use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
 use nalgebra::{Matrix3, Vector3};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// Most semi-smooth Newton iterations for one state.
 const MAX_ITERATIONS: usize = 30;
@@ -102,6 +114,10 @@ const BUILD_STEPS: usize = 8;
 
 /// A gap below `-GAP_TOLERANCE * R_f` is a penetration.
 const GAP_TOLERANCE: f64 = 1e-9;
+
+/// The route a memory refusal names: the road, and its saddle-point LU.
+const ROUTE: &str = "nonlinear";
+const SADDLE_ROUTE: &str = "nonlinear saddle-point LU";
 
 /// Nodes along the meridian that one node's tangent rows reach.
 const HALF_NODES: usize = HALF_BANDWIDTH.div_ceil(3);
@@ -141,9 +157,14 @@ pub struct NonlinearRoad {
     symbolic_llt: Option<std::sync::Arc<SymbolicCholesky<usize>>>,
     /// The reduced matrix's pattern and the order its entries are visited in.
     reduced_pattern: Option<ReducedPattern>,
-    symbolic_lu: OnceLock<std::result::Result<SymbolicLu<usize>, String>>,
+    /// The saddle-point matrix's symbolic LU and what its factorization adds to
+    /// the road's bound, or why it is refused: over `budget`.
+    symbolic_lu: OnceLock<Result<(Arc<SymbolicLu>, u64)>>,
     /// Which linear solver Newton's steps use.
     pub solver: LinearSolver,
+    /// Bytes the road was admitted on: the saddle-point LU, whose fill is known only
+    /// from its symbolic factorization, is refused past it.
+    budget: u64,
     /// Settled states, by increasing deflection; the first is the inflated one.
     table: Vec<State>,
 }
@@ -337,7 +358,8 @@ enum Factor {
     Reduced { llt: Cholesky, active: Vec<bool> },
     /// LU of the saddle-point system, for `active`.
     SaddlePoint {
-        lu: Box<Lu<usize, f64>>,
+        lu: Box<lu::Lu>,
+        symbolic: Arc<SymbolicLu>,
         active: Vec<bool>,
     },
 }
@@ -350,6 +372,22 @@ impl NonlinearRoad {
         tire: &Tire,
         pressure: f64,
         setup: &RoadSetup,
+        progress: &mut dyn Progress,
+    ) -> Result<Self> {
+        Self::build_within(tire, pressure, setup, u64::MAX, progress)
+    }
+
+    /// As [`NonlinearRoad::build`], held to `budget` bytes: refused with
+    /// [`CoreError::GridTooLarge`] at once when the road's bound
+    /// ([`Grid::nonlinear_road_bytes`]) exceeds it, and, by this road and every answer
+    /// on it, where the saddle-point LU would take it past the budget (its share is
+    /// known from its symbolic factorization, before any numeric one:
+    /// [`NonlinearRoad::saddle_point_bytes`]).
+    pub fn build_within(
+        tire: &Tire,
+        pressure: f64,
+        setup: &RoadSetup,
+        budget: u64,
         progress: &mut dyn Progress,
     ) -> Result<Self> {
         let RoadSetup {
@@ -365,6 +403,7 @@ impl NonlinearRoad {
                 format!("must be a positive number, got {max_deflection}"),
             ));
         }
+        grid.check_bytes(ROUTE, grid.nonlinear_road_bytes(), budget)?;
         // Inflated under its pressure alone, as the linear prepared contact is: a
         // road answer is the tire at a pressure, whatever other loads its spec holds.
         let inflating = Tire {
@@ -501,6 +540,7 @@ impl NonlinearRoad {
             reduced_pattern: None,
             symbolic_lu: OnceLock::new(),
             solver,
+            budget,
             table: Vec::new(),
         };
         let start = State {
@@ -538,11 +578,13 @@ impl NonlinearRoad {
             let guess = last.predict(target);
             match self.settle(Drive::Deflection(target), guess, &mut history) {
                 Ok((mut state, factor, k)) => {
-                    state.rate = Some(self.rate(&factor, &k, Drive::Deflection(target))?);
+                    state.rate = Some(self.rate(factor, &k, Drive::Deflection(target))?);
                     self.table.push(state);
                     step = (1.5 * step).min(full / 2.0);
                 }
                 Err(CoreError::Cancelled { stage }) => return Err(CoreError::Cancelled { stage }),
+                // A smaller step needs the same memory.
+                Err(e @ CoreError::GridTooLarge { .. }) => return Err(e),
                 Err(e) => {
                     halvings += 1;
                     if halvings > self.newton.max_halvings {
@@ -625,7 +667,7 @@ impl NonlinearRoad {
         let guess = State::between(sa, sb, sa.delta + t * (sb.delta - sa.delta));
         let mut history = Vec::new();
         let (state, factor, k) = self.settle(drive, guess, &mut history)?;
-        self.answer(drive, &state, &factor, &k, history)
+        self.answer(drive, &state, factor, &k, history)
     }
 
     /// External forces (pressure on the deformed surface, spin on the deformed
@@ -687,7 +729,8 @@ impl NonlinearRoad {
         let (n_xi, nd) = (self.mesh.grid.n_xi, self.mesh.n_dof());
         let n = n_xi * nd;
         let m = self.candidates.len();
-        let mut t = Vec::with_capacity(n * 40 + 8 * m);
+        // Room for every entry at once, so that the triplets never move.
+        let mut t = Vec::with_capacity(self.saddle_entries());
         for j in 0..n_xi {
             for (d, block) in k.blocks[j].iter().enumerate() {
                 let jj = (j as i64 + d as i64 - 2).rem_euclid(n_xi as i64) as usize;
@@ -746,20 +789,89 @@ impl NonlinearRoad {
             .map_err(|e| CoreError::Factorization(format!("{e:?}")))
     }
 
+    /// Most entries (triplets) of the saddle-point matrix: five banded station
+    /// blocks a row, the supports' diagonal, each candidate's row, column,
+    /// deflection column, diagonal and drive row, and the drive's diagonal.
+    fn saddle_entries(&self) -> usize {
+        let n = self.q0.len();
+        let m = self.candidates.len();
+        n * 5 * (2 * HALF_BANDWIDTH + 1) + n + 9 * m + 1
+    }
+
+    /// Upper bound of the heap the saddle-point matrix takes while it is made and
+    /// held: its triplets (freed once it is made, counted anyway), the order faer
+    /// sorts them in, the column pointers, and a row index and a value an entry.
+    fn saddle_matrix_bytes(&self) -> u64 {
+        let t = self.saddle_entries() as u64;
+        let columns = (self.q0.len() + self.candidates.len() + 2) as u64;
+        let triplet = std::mem::size_of::<Triplet<usize, usize, f64>>() as u64;
+        crate::grid::memory::sum(&[
+            t.saturating_mul(triplet + 8),
+            t.saturating_mul(16),
+            columns.saturating_mul(8),
+        ])
+    }
+
+    /// What the saddle-point LU adds to the road's bound ([`Grid::nonlinear_road_bytes`],
+    /// which counts the reduced tangent's Cholesky factor in its place): the
+    /// matrix, the symbolic analysis and the numeric factor, bounded from its
+    /// symbolic factorization ([`crate::solve::lu`]). `None` until that is computed
+    /// (the first time the LU is needed), or where it was refused.
+    pub fn saddle_point_bytes(&self) -> Option<u64> {
+        self.symbolic_lu
+            .get()
+            .and_then(|r| r.as_ref().ok())
+            .map(|(_, bytes)| *bytes)
+    }
+
     /// The symbolic LU of the saddle-point pattern, computed the first time it is
-    /// needed (COLAMD on that pattern costs as much as several factorizations).
-    fn symbolic_lu(&self, k: &StationMatrix) -> Result<SymbolicLu<usize>> {
+    /// needed (COLAMD on that pattern costs as much as several factorizations),
+    /// refused ([`CoreError::GridTooLarge`]) before the analysis where the matrix
+    /// and the analysis would take the road past its budget, and after it where
+    /// the factor would.
+    fn symbolic_lu(&self, k: &StationMatrix) -> Result<(Arc<SymbolicLu>, u64)> {
         self.symbolic_lu
             .get_or_init(|| {
+                let grid = self.mesh.grid;
+                let road = grid.nonlinear_road_bytes();
+                let columns = (self.q0.len() + self.candidates.len() + 1) as u64;
+                let analysis = crate::grid::memory::sum(&[
+                    self.saddle_matrix_bytes(),
+                    SymbolicLu::analysis_bytes(columns, self.saddle_entries() as u64),
+                ]);
+                grid.check_bytes(
+                    SADDLE_ROUTE,
+                    crate::grid::memory::sum(&[road, analysis]),
+                    self.budget,
+                )?;
                 let m = self.candidates.len();
-                self.matrix(k, &vec![false; m], Drive::Deflection(0.0))
-                    .map_err(|e| e.to_string())
-                    .and_then(|p| {
-                        SymbolicLu::try_new(p.symbolic()).map_err(|e| format!("symbolic LU: {e:?}"))
-                    })
+                let pattern = self.matrix(k, &vec![false; m], Drive::Deflection(0.0))?;
+                let symbolic = SymbolicLu::new(pattern.symbolic())?;
+                let share = crate::grid::memory::sum(&[analysis, symbolic.factor_bytes()]);
+                grid.check_bytes(
+                    SADDLE_ROUTE,
+                    crate::grid::memory::sum(&[road, share]),
+                    self.budget,
+                )?;
+                Ok((Arc::new(symbolic), share))
             })
             .clone()
-            .map_err(CoreError::Factorization)
+    }
+
+    /// The LU of the saddle-point system at tangent `k` for `active` and `drive`,
+    /// with its symbolic factorization.
+    fn saddle_lu(
+        &self,
+        k: &StationMatrix,
+        active: &[bool],
+        drive: Drive,
+    ) -> Result<(Box<lu::Lu>, Arc<SymbolicLu>)> {
+        let (symbolic, _) = self.symbolic_lu(k)?;
+        let mat = self.matrix(k, active, drive)?;
+        let lu = lu::Lu::new(&symbolic, mat.as_ref()).map_err(|e| {
+            CoreError::Factorization(format!("sparse LU of the contact system: {e}"))
+        })?;
+        Ok((Box::new(lu), symbolic))
     }
 
     /// Factorizes the Newton system at tangent `k` for `active`: reduced by
@@ -767,21 +879,23 @@ impl NonlinearRoad {
     /// positive definite).
     fn factor(&self, k: &StationMatrix, active: &[bool], drive: Drive) -> Result<Factor> {
         if self.solver == LinearSolver::Reduced {
-            let mat = self.reduced_matrix(k, active)?;
-            let symbolic = self.symbolic_llt.as_ref().expect("built with the road");
-            if let Some(llt) = Cholesky::new(symbolic, mat.as_ref())? {
+            // The reduced matrix goes before an LU is made in its place.
+            let llt = {
+                let mat = self.reduced_matrix(k, active)?;
+                let symbolic = self.symbolic_llt.as_ref().expect("built with the road");
+                Cholesky::new(symbolic, mat.as_ref())?
+            };
+            if let Some(llt) = llt {
                 return Ok(Factor::Reduced {
                     llt,
                     active: active.to_vec(),
                 });
             }
         }
-        let mat = self.matrix(k, active, drive)?;
-        let lu = Lu::try_new_with_symbolic(self.symbolic_lu(k)?, mat.as_ref()).map_err(|e| {
-            CoreError::Factorization(format!("sparse LU of the contact system: {e:?}"))
-        })?;
+        let (lu, symbolic) = self.saddle_lu(k, active, drive)?;
         Ok(Factor::SaddlePoint {
-            lu: Box::new(lu),
+            lu,
+            symbolic,
             active: active.to_vec(),
         })
     }
@@ -1134,7 +1248,7 @@ impl NonlinearRoad {
                 active = next;
             }
             let (factor, k) = current.as_ref().expect("factorized above");
-            let lu = match factor {
+            let (lu, symbolic) = match factor {
                 Factor::Reduced { llt, active } => {
                     self.reduced_step(llt, active, k, &mut s, &r0, drive);
                     if !s.delta.is_finite() {
@@ -1142,7 +1256,7 @@ impl NonlinearRoad {
                     }
                     continue;
                 }
-                Factor::SaddlePoint { lu, .. } => lu,
+                Factor::SaddlePoint { lu, symbolic, .. } => (lu, symbolic),
             };
             let mut rhs = faer::Mat::<f64>::zeros(n + m + 1, 1);
             for g in 0..n {
@@ -1156,7 +1270,7 @@ impl NonlinearRoad {
                 }
             }
             rhs[(n + m, 0)] = level;
-            lu.solve_in_place(rhs.as_mut());
+            lu.solve_in_place(symbolic, rhs.as_mut());
             for g in 0..n {
                 s.q[g] += rhs[(g, 0)];
             }
@@ -1250,23 +1364,29 @@ impl NonlinearRoad {
     /// set, whose tangent may be a few steps old: the reduced system is then
     /// solved on `k` itself by conjugate gradients preconditioned with it (and
     /// refactorized where they do not converge), the saddle point refactorized.
-    fn rate(&self, factor: &Factor, k: &StationMatrix, drive: Drive) -> Result<Rate> {
+    /// `factor` is dropped before any new factorization, so that two are never
+    /// held at once.
+    fn rate(&self, factor: Factor, k: &StationMatrix, drive: Drive) -> Result<Rate> {
         let (m, n) = (self.candidates.len(), self.q0.len());
         let (q, lambda) = match factor {
             Factor::Reduced { llt, active } => {
                 // d dq' = z1 - v1 with the prescribed normals moving by -1.
-                let (_, v1) = self.prescribed(active, |_| 0.0);
+                let (_, v1) = self.prescribed(&active, |_| 0.0);
                 let b = self.turned_product(k, &v1);
-                let z1 = match self.refined_solve(llt, active, k, &b) {
+                let refined = self.refined_solve(&llt, &active, k, &b);
+                drop(llt);
+                let z1 = match refined {
                     Some(z) => z,
-                    None => match self.factor(k, active, drive)? {
+                    None => match self.factor(k, &active, drive)? {
                         Factor::Reduced { llt, active } => {
                             let mut cols = vec![b];
                             self.reduced_solve(&llt, &active, &mut cols);
                             cols.pop().expect("one column")
                         }
                         // A factorization of `k` itself, where its Cholesky failed.
-                        Factor::SaddlePoint { lu, .. } => return self.saddle_rate(&lu, drive),
+                        Factor::SaddlePoint { lu, symbolic, .. } => {
+                            return self.saddle_rate(&lu, &symbolic, drive)
+                        }
                     },
                 };
                 let mut slope: Vec<f64> = (0..n).map(|g| z1[g] - v1[g]).collect();
@@ -1283,12 +1403,10 @@ impl NonlinearRoad {
                     .collect();
                 (slope, lambda)
             }
-            Factor::SaddlePoint { active, .. } => {
-                let fresh = self.matrix(k, active, drive)?;
-                let lu = Lu::try_new_with_symbolic(self.symbolic_lu(k)?, fresh.as_ref()).map_err(
-                    |e| CoreError::Factorization(format!("sparse LU of the contact system: {e:?}")),
-                )?;
-                return self.saddle_rate(&lu, drive);
+            Factor::SaddlePoint { lu, active, .. } => {
+                drop(lu);
+                let (lu, symbolic) = self.saddle_lu(k, &active, drive)?;
+                return self.saddle_rate(&lu, &symbolic, drive);
             }
         };
         Self::checked_rate(q, lambda)
@@ -1296,11 +1414,11 @@ impl NonlinearRoad {
 
     /// The rates from an LU of the saddle-point system at the settled state's
     /// own tangent.
-    fn saddle_rate(&self, lu: &Lu<usize, f64>, drive: Drive) -> Result<Rate> {
+    fn saddle_rate(&self, lu: &lu::Lu, symbolic: &SymbolicLu, drive: Drive) -> Result<Rate> {
         let (m, n) = (self.candidates.len(), self.q0.len());
         let mut rhs = faer::Mat::<f64>::zeros(n + m + 1, 1);
         rhs[(n + m, 0)] = 1.0;
-        lu.solve_in_place(rhs.as_mut());
+        lu.solve_in_place(symbolic, rhs.as_mut());
         // Per unit of the drive; a load drive's per unit load becomes per unit
         // deflection through d delta / dF.
         let per = match drive {
@@ -1331,7 +1449,7 @@ impl NonlinearRoad {
         &self,
         drive: Drive,
         s: &State,
-        factor: &Factor,
+        factor: Factor,
         k: &StationMatrix,
         history: Vec<NewtonStep>,
     ) -> Result<LoadedState> {

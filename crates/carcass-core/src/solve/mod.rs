@@ -21,6 +21,7 @@
 pub mod band;
 pub mod direct;
 pub mod fourier;
+pub mod lu;
 pub mod ordering;
 pub mod rigid;
 
