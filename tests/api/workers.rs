@@ -82,6 +82,22 @@ async fn end_of(mut worker: Worker) -> WorkerEnd {
     }
 }
 
+/// Waits for job `id` to end, and asserts it succeeded at its second run, no crash
+/// counted, its report's checks passed.
+async fn succeeded_at_its_second_run(c: &Server, id: &str) {
+    let done = c.finished_job(id, Duration::from_secs(300)).await;
+    assert_eq!(
+        (
+            done["state"].as_str(),
+            done["attempts"].as_u64(),
+            done["crashes"].as_u64()
+        ),
+        (Some("succeeded"), Some(2), Some(0)),
+        "{done}"
+    );
+    assert_eq!(c.result(id).await["checks"]["passed"], true);
+}
+
 async fn healthy(c: &Server) {
     assert_eq!(c.get("/healthz").await.status(), StatusCode::OK);
 }
@@ -338,18 +354,7 @@ async fn a_worker_whose_job_lease_is_lost_is_killed_and_the_job_ends_once() {
     assert!(alive(running), "the running replica's worker is its own");
     healthy(&a.client()).await;
 
-    let done = c.finished_job(&id, Duration::from_secs(300)).await;
-    assert_eq!(
-        (
-            done["state"].as_str(),
-            done["attempts"].as_u64(),
-            done["crashes"].as_u64()
-        ),
-        (Some("succeeded"), Some(2), Some(0)),
-        "{done}"
-    );
-    let report = c.result(&id).await;
-    assert_eq!(report["checks"]["passed"], true);
+    succeeded_at_its_second_run(&c, &id).await;
     // The paused replica recorded nothing, and said why.
     let finished = "carcass_jobs_finished_total";
     assert_eq!(a.client().metric(finished, "").await, 0.0);
@@ -362,4 +367,134 @@ async fn a_worker_whose_job_lease_is_lost_is_killed_and_the_job_ends_once() {
     ));
     drop((a, b));
     store.drop_schema().await;
+}
+
+/// How long shutdown gives a running job in [`at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once`].
+const GRACE: Duration = Duration::from_millis(1500);
+
+/// Sends SIGTERM to `p` and waits until it has exited, at most a minute: how long
+/// it took, its log lines (once its last, "stopped", has been read), and its status.
+async fn shut_down(p: Process) -> (Duration, Vec<Value>, std::process::ExitStatus) {
+    let asked = Instant::now();
+    p.signal("-TERM");
+    gone(p.pid(), Duration::from_secs(60)).await;
+    let took = asked.elapsed();
+    let start = Instant::now();
+    while !p.logs().iter().any(|l| l["message"] == "stopped") {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "no 'stopped' line"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let logs = p.logs();
+    (took, logs, p.wait(Duration::from_secs(10)))
+}
+
+/// The log lines of job `job` saying `message`.
+fn said_of<'a>(logs: &'a [Value], job: &str, message: &str) -> Vec<&'a Value> {
+    logs.iter()
+        .filter(|l| l["message"] == message && l["span"]["job"] == job)
+        .collect()
+}
+
+/// At shutdown with a grace above zero, a run that ends within the grace ends as
+/// itself (succeeded, its worker not killed, the server gone as soon as it ended);
+/// a run that outlives the grace has its worker killed at the grace's end, not
+/// before (the worker lives at least the grace) and the server exits soon after
+/// (not at the grace plus the further wait for stragglers): the worker is gone,
+/// killed by the runner (not only by its server's death), and the job, back in the
+/// queue, runs once more at the next start and succeeds once.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once() {
+    let dir = temp_dir("grace");
+    let grace = format!("{}ms", GRACE.as_millis());
+    let flags = ["--job-stop-grace", grace.as_str()];
+
+    // A run that ends within the grace: a direct solve of about 0.3 s, long enough
+    // to be seen running.
+    let p = Process::start_with(dir.path(), &flags);
+    let mut job = slow_job("ends within the grace");
+    job["grid"] = json!({ "n_phi": 61, "n_xi": 90 });
+    let quick = p.client().submit(&job).await;
+    let quick_worker = wait_worker(p.pid(), &quick, None).await;
+    let (took, logs, status) = shut_down(p).await;
+    assert!(status.success(), "a graceful shutdown exits 0");
+    let began = logs.iter().position(|l| {
+        l["message"]
+            .as_str()
+            .is_some_and(|m| m.starts_with("shutting down"))
+    });
+    let finished = logs
+        .iter()
+        .position(|l| l["message"] == "job finished" && l["span"]["job"] == quick.as_str());
+    assert!(
+        began.is_some() && finished.is_some() && began < finished,
+        "the run ended after shutdown began: {began:?}, {finished:?}"
+    );
+    assert_eq!(
+        said_of(&logs, &quick, "job finished")[0]["state"],
+        "succeeded"
+    );
+    assert!(said_of(&logs, &quick, "worker process killed").is_empty());
+    assert!(!alive(quick_worker));
+    assert!(
+        took < GRACE,
+        "shutdown waited {took:?} for a run that ended within its grace"
+    );
+
+    // A run that outlives the grace: the direct solve of a few seconds.
+    let p = Process::start_with(dir.path(), &flags);
+    let slow = p.client().submit(&slow_job("outlives the grace")).await;
+    let worker = wait_worker(p.pid(), &slow, None).await;
+    let asked = Instant::now();
+    let (worker_gone, server_gone) = tokio::join!(
+        async { gone(worker, Duration::from_secs(60)).await },
+        shut_down(p)
+    );
+    let (took, logs, status) = server_gone;
+    eprintln!(
+        "grace {GRACE:?}: the worker was gone {worker_gone:?} and the server {took:?} after SIGTERM"
+    );
+    assert!(status.success(), "a graceful shutdown exits 0");
+    assert!(!alive(worker), "no worker outlives its server's shutdown");
+    assert!(
+        worker_gone >= GRACE && worker_gone <= asked.elapsed(),
+        "the worker was killed {worker_gone:?} after SIGTERM, within the grace {GRACE:?}"
+    );
+    // Past the grace by what the kill, the store's release and the exit take; the
+    // server would wait 10 s more for a run it did not stop.
+    assert!(
+        took >= GRACE && took < GRACE + Duration::from_secs(3),
+        "shutdown took {took:?} with a grace of {GRACE:?}"
+    );
+    let killed = said_of(&logs, &slow, "worker process killed");
+    assert_eq!(killed.len(), 1, "{logs:?}");
+    assert_eq!(killed[0]["pid"], worker);
+    assert_eq!(
+        said_of(
+            &logs,
+            &slow,
+            "job interrupted by shutdown; back in the queue"
+        )
+        .len(),
+        1
+    );
+    assert!(said_of(&logs, &slow, "job finished").is_empty());
+
+    // The next start runs it once more, to its end, once.
+    let p = Process::start(dir.path());
+    let c = p.client();
+    succeeded_at_its_second_run(&c, &slow).await;
+    let finished = "carcass_jobs_finished_total";
+    assert_eq!(c.metric(finished, "state=\"succeeded\"").await, 1.0);
+    let quick = c.job(&quick).await;
+    assert_eq!(
+        (quick["state"].as_str(), quick["attempts"].as_u64()),
+        (Some("succeeded"), Some(1)),
+        "{quick}"
+    );
+    let (_, logs, status) = shut_down(p).await;
+    assert!(status.success());
+    assert_eq!(said_of(&logs, &slow, "job finished").len(), 1);
 }
