@@ -424,7 +424,8 @@ fn is_backtrace_line(line: &str) -> bool {
 }
 
 /// A crash in words, from the worker's exit status and what it last wrote to its
-/// standard error.
+/// standard error (its [`stderr_tail`], free of backtrace frames: what a failed
+/// allocation says is its last words).
 pub fn crash_reason(status: ExitStatus, stderr: &str, address_space: u64) -> String {
     // What Rust's allocation-failure handler writes before it aborts.
     let out_of_memory = stderr.contains("memory allocation of");
@@ -440,15 +441,8 @@ pub fn crash_reason(status: ExitStatus, stderr: &str, address_space: u64) -> Str
         None => format!(": {said}"),
     };
     if out_of_memory {
-        // The allocation that failed, not what follows it (a backtrace, with
-        // RUST_BACKTRACE set).
-        let failed = stderr
-            .lines()
-            .map(str::trim)
-            .find(|l| l.contains("memory allocation of"))
-            .unwrap_or_default();
         return format!(
-            "its worker ran out of memory under the {} MiB limit: {failed}",
+            "its worker ran out of memory under the {} MiB limit{quote}",
             address_space >> 20
         );
     }
@@ -490,17 +484,27 @@ mod tests {
     use super::*;
     use std::os::unix::process::ExitStatusExt;
 
+    /// The reason of a crash as the server says it: from what `stderr_tail` keeps
+    /// of the worker's standard error.
+    fn said(status: ExitStatus, stderr: &str, address_space: u64) -> String {
+        let tail = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap()
+            .block_on(stderr_tail(stderr.as_bytes()));
+        crash_reason(status, &tail, address_space)
+    }
+
     #[test]
     fn a_crash_is_said_from_its_status_and_its_last_words() {
         let mib = 512 << 20;
         let signalled = |s: i32| ExitStatus::from_raw(s);
         let exited = |c: i32| ExitStatus::from_raw(c << 8);
         assert_eq!(
-            crash_reason(signalled(libc::SIGKILL), "", mib),
+            said(signalled(libc::SIGKILL), "", mib),
             "its worker was killed by signal 9 (SIGKILL)"
         );
         assert_eq!(
-            crash_reason(
+            said(
                 signalled(libc::SIGABRT),
                 "memory allocation of 1073741824 bytes failed\n",
                 mib
@@ -510,7 +514,7 @@ mod tests {
         );
         // With RUST_BACKTRACE set, a backtrace follows the allocation's words.
         assert_eq!(
-            crash_reason(
+            said(
                 signalled(libc::SIGABRT),
                 "memory allocation of 64 bytes failed\nstack backtrace:\n   0: std::backtrace\n   1: main\n",
                 mib
@@ -519,7 +523,7 @@ mod tests {
              memory allocation of 64 bytes failed"
         );
         assert_eq!(
-            crash_reason(
+            said(
                 exited(101),
                 "\nthread 'main' panicked at src/x.rs:1:1:\nboom\nnote: run with \
                  `RUST_BACKTRACE=1` environment variable to display a backtrace\n",
@@ -527,7 +531,8 @@ mod tests {
             ),
             "its worker exited with status 101: thread 'main' panicked at src/x.rs:1:1: boom"
         );
-        // A backtrace after the words (RUST_BACKTRACE set) is not what is said.
+        // A long backtrace after the words (RUST_BACKTRACE set) is not what is said,
+        // nor does it push the words out of the tail.
         let frames: String = (0..200)
             .map(|i| format!("  {i:2}: carcass::f{i}\n             at ./src/x.rs:{i}:5\n"))
             .collect();
@@ -536,21 +541,17 @@ mod tests {
              note: Some details are omitted, run with `RUST_BACKTRACE=full` for a verbose backtrace.\n"
         );
         assert!(stderr.len() > 2 * STDERR_TAIL);
-        let tail = tokio::runtime::Builder::new_current_thread()
-            .build()
-            .unwrap()
-            .block_on(stderr_tail(stderr.as_bytes()));
         assert_eq!(
-            crash_reason(signalled(libc::SIGABRT), &tail, mib),
+            said(signalled(libc::SIGABRT), &stderr, mib),
             "its worker ran out of memory under the 512 MiB limit: \
              memory allocation of 1073741824 bytes failed"
         );
         let long = "x".repeat(2 * QUOTED);
-        let said = crash_reason(signalled(libc::SIGSEGV), &long, mib);
+        let quoted = said(signalled(libc::SIGSEGV), &long, mib);
         assert!(
-            said.starts_with("its worker was killed by signal 11 (SIGSEGV): ...")
-                && said.len() < QUOTED + 60,
-            "{said}"
+            quoted.starts_with("its worker was killed by signal 11 (SIGSEGV): ...")
+                && quoted.len() < QUOTED + 60,
+            "{quoted}"
         );
     }
 }
