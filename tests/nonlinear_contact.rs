@@ -406,3 +406,50 @@ fn the_loaded_profile_sits_on_the_road_and_is_symmetric() {
         "hoop force {loaded} against the inflated {free}"
     );
 }
+
+/// The saddle-point LU (the fallback where the reduced tangent is not positive
+/// definite, and the reference) solves the same Newton systems as the default
+/// Cholesky of the reduced tangent: the same settled load and stiffness within 1e-9
+/// (measured: the same load, the stiffness 4e-13 apart), on the grid of the memory
+/// bound's test.
+#[test]
+fn the_saddle_point_lu_settles_where_the_reduced_cholesky_does() {
+    let grid = Grid::new(21, 36, "grid").unwrap();
+    let answer = |solver| {
+        let setup = RoadSetup {
+            grid,
+            tread_offset: 0.0,
+            max_deflection: 1.0,
+            newton: Newton::DEFAULT,
+            solver,
+        };
+        let road = NonlinearRoad::build(&brewer(), 95.0, &setup, &mut Silent).expect("builds");
+        let s = checked(&road, Drive::Deflection(0.6));
+        (s.load, s.stiffness, road.saddle_point_bytes().is_some())
+    };
+    let (cholesky, lu) = (
+        answer(LinearSolver::Reduced),
+        answer(LinearSolver::SaddlePoint),
+    );
+    assert!(
+        !cholesky.2 && lu.2,
+        "which factorization ran: {cholesky:?} {lu:?}"
+    );
+    eprintln!(
+        "LU against Cholesky: load {:.1e}, stiffness {:.1e} relative",
+        (lu.0 - cholesky.0).abs() / cholesky.0,
+        (lu.1 - cholesky.1).abs() / cholesky.1
+    );
+    assert!(
+        (lu.0 - cholesky.0).abs() <= 1e-9 * cholesky.0,
+        "load {} by LU, {} by Cholesky",
+        lu.0,
+        cholesky.0
+    );
+    assert!(
+        (lu.1 - cholesky.1).abs() <= 1e-9 * cholesky.1,
+        "stiffness {} by LU, {} by Cholesky",
+        lu.1,
+        cholesky.1
+    );
+}
