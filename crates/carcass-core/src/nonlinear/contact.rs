@@ -868,8 +868,11 @@ impl NonlinearRoad {
     ) -> Result<(Box<lu::Lu>, Arc<SymbolicLu>)> {
         let (symbolic, _) = self.symbolic_lu(k)?;
         let mat = self.matrix(k, active, drive)?;
-        let lu = lu::Lu::new(&symbolic, mat.as_ref()).map_err(|e| {
-            CoreError::Factorization(format!("sparse LU of the contact system: {e}"))
+        let lu = lu::Lu::new(&symbolic, mat.as_ref()).map_err(|e| match e {
+            CoreError::Factorization(m) => {
+                CoreError::Factorization(format!("the contact system's {m}"))
+            }
+            other => other,
         })?;
         Ok((Box::new(lu), symbolic))
     }
