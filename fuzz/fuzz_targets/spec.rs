@@ -1,29 +1,10 @@
 //! A tire spec from any bytes: parsing and validation never panic, and every
-//! refusal names a field (`tests/input_properties.rs` checks that it is a field of
-//! the document, on edits of real specs).
+//! refusal names a field (`fuzz/checks.rs`, which the normal test suite runs on the
+//! checked-in corpus).
 #![no_main]
 
-use carcass::spec::TireSpec;
-use carcass_core::error::CoreError;
-use libfuzzer_sys::fuzz_target;
+#[allow(dead_code)]
+#[path = "../checks.rs"]
+mod checks;
 
-fuzz_target!(|data: &[u8]| {
-    let spec = match TireSpec::from_json(data) {
-        Ok(spec) => spec,
-        Err(e) => {
-            assert!(!e.path.is_empty(), "a parse error without a path: {e}");
-            return;
-        }
-    };
-    // The content address is taken of every stored spec.
-    assert_eq!(spec.id().len(), 32);
-    for outcome in [spec.validate().map(|_| ()), spec.grid().map(|_| ())] {
-        match outcome {
-            Ok(()) => {}
-            Err(CoreError::InvalidSpec { field, message }) => {
-                assert!(!field.is_empty(), "refused with an empty field: {message}")
-            }
-            Err(other) => panic!("refused without a field: {other}"),
-        }
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::spec(data));
