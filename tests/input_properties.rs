@@ -406,3 +406,79 @@ proptest! {
         }
     }
 }
+
+/// The checks of the fuzz targets (`fuzz/fuzz_targets/`), one function a target.
+#[path = "../fuzz/checks.rs"]
+mod fuzz_checks;
+
+/// The inputs of a fuzz target checked in: its minimized corpus (`fuzz/corpus/`,
+/// which must hold some) and its hand-written seeds (`fuzz/seeds/`), by name.
+fn fuzz_inputs(target: &str) -> Vec<(String, Vec<u8>)> {
+    let mut inputs = Vec::new();
+    for kind in ["corpus", "seeds"] {
+        let dir = format!("{}/fuzz/{kind}/{target}", env!("CARGO_MANIFEST_DIR"));
+        let mut found: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{dir}: {e}"))
+            .map(|entry| entry.unwrap().path())
+            .collect();
+        assert!(!found.is_empty(), "{dir} holds no input");
+        found.sort();
+        for path in found {
+            let name = format!(
+                "fuzz/{kind}/{target}/{}",
+                path.file_name().unwrap().display()
+            );
+            inputs.push((name, std::fs::read(&path).unwrap()));
+        }
+    }
+    inputs
+}
+
+/// Runs every checked-in input of `target` through `check` and fails naming each
+/// input on which it panicked, with its message.
+fn assert_fuzz_inputs_pass(target: &str, check: fn(&[u8])) {
+    let mut failing = Vec::new();
+    for (name, bytes) in fuzz_inputs(target) {
+        if let Err(panic) = std::panic::catch_unwind(|| check(&bytes)) {
+            let message = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            failing.push(format!("{name}: {message}"));
+        }
+    }
+    assert!(failing.is_empty(), "{}", failing.join("\n"));
+}
+
+/// The `spec` target's check on every checked-in input, and beyond it, for an input
+/// that is a JSON object, this file's properties of an edited spec (`check_spec`: a
+/// refusal names a field of the document; a spec that validates solves to finite
+/// numbers or is refused with its reason). A document that is no object is refused
+/// as a whole (its path is the root's, `.`), which the target's check allows.
+#[test]
+fn the_spec_fuzz_corpus_is_refused_by_a_field_or_solves_to_finite_numbers() {
+    assert_fuzz_inputs_pass("spec", |bytes| {
+        fuzz_checks::spec(bytes);
+        if let Ok(doc @ Value::Object(_)) = serde_json::from_slice::<Value>(bytes) {
+            if let Err(why) = check_spec(&doc) {
+                panic!("{why}");
+            }
+        }
+    });
+}
+
+/// The `job_request` target's check on every checked-in input: a body is read and
+/// checked as `POST /v1/jobs` does, or refused with a 4xx naming its field.
+#[test]
+fn the_job_request_fuzz_corpus_is_read_or_refused_naming_a_field() {
+    assert_fuzz_inputs_pass("job_request", fuzz_checks::job_request);
+}
+
+/// The `query` target's check on every checked-in input: each route's query
+/// extractor reads it and the route's checks pass on the Brewer tire, or it is
+/// refused with a 4xx naming its parameter.
+#[test]
+fn the_query_fuzz_corpus_is_read_or_refused_naming_a_parameter() {
+    assert_fuzz_inputs_pass("query", fuzz_checks::query);
+}
