@@ -315,6 +315,13 @@ impl Grid {
             band.saturating_mul(3 * 8),
             fill,
             product(&[n, ROAD_VECTORS, 8]),
+            // A factorization's border: per unknown, a full-grid vector and the
+            // tangent's column (a node's three rows over five stations' bands).
+            product(&[
+                crate::nonlinear::contact::MAX_BORDER as u64,
+                n.saturating_mul(8)
+                    .saturating_add(3 * 5 * (2 * kb + 1) * 16),
+            ]),
             self.grid_field_bytes(),
         ])
     }

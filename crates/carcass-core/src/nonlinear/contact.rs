@@ -49,10 +49,12 @@
 //! every state and active set (decoupled or inactive rows keep their entries as
 //! zeros), so its fill-reducing ordering and symbolic factorization are computed
 //! once per tire and reused by every iteration and request. A factorization
-//! also serves the next steps while the active set holds and each step cuts the
-//! residual tenfold (chord steps: one evaluation of the internal forces and one
-//! back-substitution each), and the rates of a settled state are solved on its
-//! own tangent by conjugate gradients preconditioned with it.
+//! also serves the next steps while each step cuts the residual tenfold (chord
+//! steps: one evaluation of the internal forces and one back-substitution each),
+//! for its own active set or, through a border of the few normals whose status
+//! changed since (the Schur complement of the bordered system, see
+//! [`ReducedFactor`]), for a nearby one, exactly; and the rates of a settled state
+//! are solved on its own tangent by conjugate gradients preconditioned with it.
 //!
 //! # Continuation and the table of states
 //! [`NonlinearRoad::build`] walks the deflection from 0 to the window's
@@ -93,6 +95,7 @@ use crate::tire::{Loads, Tire};
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
 use nalgebra::{Matrix3, Vector3};
+use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
 
 /// Most semi-smooth Newton iterations for one state.
@@ -101,6 +104,15 @@ const MAX_ITERATIONS: usize = 30;
 /// A factorization is reused for the next Newton step (a chord step) while its
 /// last step cut the relative residual by at least this factor.
 const CHORD: f64 = 0.1;
+
+/// Most unknowns in the border of a factorization (the normals whose status
+/// differs from the active set it was made for) before a new one is made: each
+/// costs a back-substitution and a full-grid vector (`Grid::nonlinear_road_bytes`).
+pub const MAX_BORDER: usize = 96;
+
+/// Most trial steps on one factorization to find the active set of its
+/// linearised problem.
+const MAX_INNER: usize = 8;
 
 /// Relative residual to which the rates of a settled state are solved.
 const RATE_TOLERANCE: f64 = 1e-10;
@@ -354,14 +366,62 @@ struct ReducedPattern {
 
 /// A factorized Newton system.
 enum Factor {
-    /// Cholesky of the reduced tangent, for `active`.
-    Reduced { llt: Cholesky, active: Vec<bool> },
+    /// Cholesky of the reduced tangent, with its border for a nearby active set.
+    Reduced(ReducedFactor),
     /// LU of the saddle-point system, for `active`.
     SaddlePoint {
         lu: Box<lu::Lu>,
         symbolic: Arc<SymbolicLu>,
         active: Vec<bool>,
     },
+}
+
+impl Factor {
+    /// The active set it solves for.
+    fn active(&self) -> &[bool] {
+        match self {
+            Factor::Reduced(f) => f.target.as_ref().map_or(&f.active, |t| &t.active),
+            Factor::SaddlePoint { active, .. } => active,
+        }
+    }
+}
+
+/// A Cholesky factorization `M` of the reduced tangent for one active set, and
+/// what lets it solve exactly for another active set near it without a new
+/// factorization: a border of the unknowns whose status differs.
+///
+/// A normal unknown that the other set releases (prescribed in `M`, free now)
+/// borders `M` with its column `b` of the tangent; one that it adds (free in `M`,
+/// prescribed now) with a unit vector `b` and a multiplier. With `W = M^-1 B`,
+/// the solution of the other set's system for a right-hand side `h` is
+/// `z = y - W w`, `y = M^-1 h`, where the border's unknowns `w` (the released
+/// normals' values and the added normals' multipliers) solve the small dense
+/// system `(B^T W - K_RR) w = B^T y - h_R` (`K_RR`: the tangent among the
+/// released normals, zero elsewhere). That is the Schur complement of the
+/// bordered system (Golub & Van Loan, Matrix Computations, 4th ed., sec. 2.1.4
+/// and 12.4, on updating a factorization by bordering).
+struct ReducedFactor {
+    llt: Cholesky,
+    /// The active set factorized.
+    active: Vec<bool>,
+    /// By unknown: its border column `b` (every entry, before restriction to the
+    /// unknowns free in `M`) and `M^-1 b`, kept while the factorization is.
+    border: HashMap<usize, Border>,
+    /// The other active set and the factorized dense system of its border.
+    target: Option<Target>,
+}
+
+struct Border {
+    column: Vec<(usize, f64)>,
+    solved: Vec<f64>,
+}
+
+struct Target {
+    active: Vec<bool>,
+    /// The border's unknowns: released normals first, then added ones.
+    unknowns: Vec<usize>,
+    released: usize,
+    schur: nalgebra::linalg::FullPivLU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
 
 impl NonlinearRoad {
@@ -889,10 +949,12 @@ impl NonlinearRoad {
                 Cholesky::new(symbolic, mat.as_ref())?
             };
             if let Some(llt) = llt {
-                return Ok(Factor::Reduced {
+                return Ok(Factor::Reduced(ReducedFactor {
                     llt,
                     active: active.to_vec(),
-                });
+                    border: HashMap::new(),
+                    target: None,
+                }));
             }
         }
         let (lu, symbolic) = self.saddle_lu(k, active, drive)?;
@@ -1037,9 +1099,201 @@ impl NonlinearRoad {
         free
     }
 
-    /// Solves `A x = b` in place with a reduced factorization, for the free
-    /// unknowns (the decoupled ones' right-hand side zeroed first).
-    fn reduced_solve(&self, llt: &Cholesky, active: &[bool], cols: &mut [Vec<f64>]) {
+    /// Solves the reduced system for the active set `f` solves for (its own, or
+    /// the target [`retarget`](Self::retarget) prepared), in place: the decoupled
+    /// unknowns' right-hand side is zeroed first and their solution is zero.
+    fn reduced_solve(&self, f: &ReducedFactor, cols: &mut [Vec<f64>]) {
+        let Some(t) = &f.target else {
+            return self.factor_solve(&f.llt, &f.active, cols);
+        };
+        let free = self.free(&t.active);
+        for v in cols.iter_mut() {
+            for (x, on) in v.iter_mut().zip(&free) {
+                if !*on {
+                    *x = 0.0;
+                }
+            }
+        }
+        let h: Vec<Vec<f64>> = cols.to_vec();
+        // y = M^-1 h on the unknowns free in M.
+        self.factor_solve(&f.llt, &f.active, cols);
+        let borders: Vec<&Border> = t.unknowns.iter().map(|g| &f.border[g]).collect();
+        let free0 = self.free(&f.active);
+        for (y, h) in cols.iter_mut().zip(&h) {
+            let rhs = nalgebra::DVector::from_fn(borders.len(), |i, _| {
+                let by: f64 = borders[i]
+                    .column
+                    .iter()
+                    .filter(|(r, _)| free0[*r])
+                    .map(|(r, v)| v * y[*r])
+                    .sum();
+                by - if i < t.released {
+                    h[t.unknowns[i]]
+                } else {
+                    0.0
+                }
+            });
+            let w = t
+                .schur
+                .solve(&rhs)
+                .expect("the border's system was found invertible when it was made");
+            for (b, wi) in borders.iter().zip(w.iter()) {
+                for (x, s) in y.iter_mut().zip(&b.solved) {
+                    *x -= wi * s;
+                }
+            }
+            for (i, &g) in t.unknowns.iter().enumerate() {
+                y[g] = if i < t.released { w[i] } else { 0.0 };
+            }
+        }
+    }
+
+    /// Prepares `f` (factorized with tangent `k`) to solve for `active`: the
+    /// border of the unknowns whose status differs, and its dense system. False
+    /// where that border would pass [`MAX_BORDER`] unknowns or its system is
+    /// singular (`f` then solves for what it solved for before): a new
+    /// factorization is needed.
+    fn retarget(&self, f: &mut ReducedFactor, k: &StationMatrix, active: &[bool]) -> bool {
+        if f.target.as_ref().is_some_and(|t| t.active == active) {
+            return true;
+        }
+        let (mut unknowns, mut added) = (Vec::new(), Vec::new());
+        for (kk, (was, is)) in f.active.iter().zip(active).enumerate() {
+            match (was, is) {
+                (true, false) => unknowns.push(self.index(kk, 0)),
+                (false, true) => added.push(self.index(kk, 0)),
+                _ => {}
+            }
+        }
+        if unknowns.is_empty() && added.is_empty() {
+            f.target = None;
+            return true;
+        }
+        let released = unknowns.len();
+        unknowns.extend(added);
+        let missing: Vec<usize> = unknowns
+            .iter()
+            .copied()
+            .filter(|g| !f.border.contains_key(g))
+            .collect();
+        if f.border.len() + missing.len() > MAX_BORDER {
+            return false;
+        }
+        let free0 = self.free(&f.active);
+        let n = self.q0.len();
+        let columns: Vec<Vec<(usize, f64)>> = missing
+            .iter()
+            .map(|&g| {
+                if free0[g] {
+                    vec![(g, 1.0)]
+                } else {
+                    self.turned_column(k, g)
+                }
+            })
+            .collect();
+        let mut solved: Vec<Vec<f64>> = columns
+            .iter()
+            .map(|c| {
+                let mut v = vec![0.0; n];
+                for &(r, x) in c {
+                    v[r] = x;
+                }
+                v
+            })
+            .collect();
+        self.factor_solve(&f.llt, &f.active, &mut solved);
+        for ((g, column), solved) in missing.into_iter().zip(columns).zip(solved) {
+            f.border.insert(g, Border { column, solved });
+        }
+        let p = unknowns.len();
+        let borders: Vec<&Border> = unknowns.iter().map(|g| &f.border[g]).collect();
+        let schur = nalgebra::DMatrix::from_fn(p, p, |i, j| {
+            let bw: f64 = borders[i]
+                .column
+                .iter()
+                .filter(|(r, _)| free0[*r])
+                .map(|(r, v)| v * borders[j].solved[*r])
+                .sum();
+            let k_rr = if i < released && j < released {
+                borders[j]
+                    .column
+                    .iter()
+                    .find(|(r, _)| *r == unknowns[i])
+                    .map_or(0.0, |(_, v)| *v)
+            } else {
+                0.0
+            };
+            bw - k_rr
+        });
+        if !schur.iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        let schur = schur.full_piv_lu();
+        if !schur.is_invertible() {
+            return false;
+        }
+        f.target = Some(Target {
+            active: active.to_vec(),
+            unknowns,
+            released,
+            schur,
+        });
+        true
+    }
+
+    /// Column `g` of the turned tangent `T^T K T`, its nonzero entries: by
+    /// symmetry, the rows of `K` at the (at most three) unknowns that `T e_g`
+    /// touches, combined and turned.
+    fn turned_column(&self, k: &StationMatrix, g: usize) -> Vec<(usize, f64)> {
+        let (n_xi, nd, n_phi) = (self.mesh.grid.n_xi, self.mesh.n_dof(), self.mesh.grid.n_phi);
+        let mut e = vec![0.0; self.q0.len()];
+        e[g] = 1.0;
+        self.unturn(&mut e);
+        let (j, p) = (g / nd, g % nd);
+        let node = (p >= 1 && p < 1 + 3 * n_phi).then(|| (p - 1) / 3);
+        let sources: Vec<usize> = match node {
+            Some(i) => (0..3).map(|c| j * nd + dof(i, c)).collect(),
+            None => vec![g],
+        };
+        let mut y = vec![0.0; self.q0.len()];
+        let mut touched = Vec::new();
+        for src in sources.into_iter().filter(|s| e[*s] != 0.0) {
+            let (js, ps) = (src / nd, src % nd);
+            for (d, block) in k.blocks[js].iter().enumerate() {
+                let jj = (js as i64 + d as i64 - 2).rem_euclid(n_xi as i64) as usize;
+                let (lo, hi) = block.row_range(ps);
+                for c in lo..=hi {
+                    let row = jj * nd + c;
+                    y[row] += e[src] * block.get(ps, c);
+                    touched.push(row);
+                }
+            }
+        }
+        self.turn(&mut y);
+        touched.sort_unstable();
+        touched.dedup();
+        // A candidate node's turn mixes its three components: keep all three.
+        let mut rows: Vec<usize> = touched
+            .iter()
+            .flat_map(|&r| {
+                let (jr, pr) = (r / nd, r % nd);
+                match (pr >= 1 && pr < 1 + 3 * n_phi).then(|| (pr - 1) / 3) {
+                    Some(i) => (0..3).map(|c| jr * nd + dof(i, c)).collect::<Vec<_>>(),
+                    None => vec![r],
+                }
+            })
+            .collect();
+        rows.sort_unstable();
+        rows.dedup();
+        rows.into_iter()
+            .filter(|r| !self.fixed[*r] && y[*r] != 0.0)
+            .map(|r| (r, y[r]))
+            .collect()
+    }
+
+    /// Solves `A x = b` in place with a reduced factorization for `active`, for
+    /// the free unknowns (the decoupled ones' right-hand side zeroed first).
+    fn factor_solve(&self, llt: &Cholesky, active: &[bool], cols: &mut [Vec<f64>]) {
         let n = self.q0.len();
         let free = self.free(active);
         let mut rhs = faer::Mat::<f64>::zeros(n, cols.len());
@@ -1063,21 +1317,25 @@ impl NonlinearRoad {
     /// reactions of the prescribed unknowns, and a given load fixes `delta`.
     fn reduced_step(
         &self,
-        llt: &Cholesky,
-        active: &[bool],
+        f: &ReducedFactor,
         k: &StationMatrix,
         s: &mut State,
         r0: &[f64],
         drive: Drive,
     ) {
         let n = self.q0.len();
+        let active = f.target.as_ref().map_or(&f.active, |t| &t.active);
         let (vb, v1) = self.prescribed(active, |kk| self.free_radius - self.x(&s.q, kk));
         let mut r0t = r0.to_vec();
         self.turn(&mut r0t);
         let kb = self.turned_product(k, &vb);
         let k1 = self.turned_product(k, &v1);
         let mut cols = vec![(0..n).map(|g| -r0t[g] - kb[g]).collect::<Vec<f64>>(), k1];
-        self.reduced_solve(llt, active, &mut cols);
+        #[cfg(debug_assertions)]
+        let given = cols.clone();
+        self.reduced_solve(f, &mut cols);
+        #[cfg(debug_assertions)]
+        self.check_solved(k, active, &given, &cols);
         let base: Vec<f64> = (0..n).map(|g| cols[0][g] + vb[g]).collect();
         let slope: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
         let kbase = self.turned_product(k, &base);
@@ -1109,6 +1367,38 @@ impl NonlinearRoad {
         }
         s.delta = delta;
         s.load = s.lambda.iter().sum();
+    }
+
+    /// In debug builds (every test), that a reduced solve for `active`, on its
+    /// factorization or through a border, solved the system of the factorized
+    /// tangent `k`: the free unknowns' equations hold to near round-off of the
+    /// right-hand side (largest entries), and the prescribed unknowns are zero.
+    #[cfg(debug_assertions)]
+    fn check_solved(
+        &self,
+        k: &StationMatrix,
+        active: &[bool],
+        given: &[Vec<f64>],
+        solved: &[Vec<f64>],
+    ) {
+        let free = self.free(active);
+        for (h, z) in given.iter().zip(solved) {
+            let kz = self.turned_product(k, z);
+            let (mut err, mut scale) = (0.0f64, 0.0f64);
+            for g in 0..z.len() {
+                if free[g] {
+                    err = err.max((kz[g] - h[g]).abs());
+                    scale = scale.max(h[g].abs());
+                } else {
+                    assert_eq!(z[g], 0.0, "a prescribed unknown moved");
+                }
+            }
+            // Measured on the tests' roads: at most 5e-14, bordered or not.
+            assert!(
+                err <= 1e-10 * scale,
+                "a reduced solve left a residual of {err:e} against {scale:e}"
+            );
+        }
     }
 
     /// The turned vectors with `b_k` and with 1 at the active candidates'
@@ -1147,13 +1437,14 @@ impl NonlinearRoad {
 
     /// Semi-smooth Newton from `start` for `drive`: returns the settled state
     /// with the tangent at it and the last factorization (of a tangent at most a
-    /// few steps before it, for the same active set).
+    /// few steps before it, prepared to solve for the settled active set).
     ///
-    /// A factorization is kept while it serves: where the active set has not
-    /// changed and its last step cut the residual by at least [`CHORD`], the next
-    /// step reuses it with the new residual (a chord step, which costs one
-    /// evaluation of the internal forces and one back-substitution instead of a
-    /// tangent and a factorization). Near the solution, where Newton's steps
+    /// A factorization is kept while it serves: where its last step cut the
+    /// residual by at least [`CHORD`], the next step reuses it with the new
+    /// residual (a chord step, which costs one evaluation of the internal forces
+    /// and one back-substitution instead of a tangent and a factorization), for
+    /// the new active set exactly where that differs from the factorized one in
+    /// at most [`MAX_BORDER`] normals (a back-substitution for each new one). Near the solution, where Newton's steps
     /// shrink quadratically, a tangent a step old is accurate to that step's size,
     /// so a chord step gains nearly as many digits as a Newton step. Only a
     /// settled state's own tangent is evaluated again, for its rates.
@@ -1220,7 +1511,12 @@ impl NonlinearRoad {
                         gaps[kk] >= -GAP_TOLERANCE * self.free_radius
                     }
                 });
-            let chord = current.is_some() && next == active && rel < CHORD * previous;
+            // A factorization serves a changed active set through its border.
+            let chord = rel < CHORD * previous
+                && current.as_mut().is_some_and(|(factor, k)| match factor {
+                    Factor::Reduced(f) => self.retarget(f, k, &next),
+                    Factor::SaddlePoint { active, .. } => *active == next,
+                });
             history.push(NewtonStep {
                 level,
                 iteration: it,
@@ -1248,12 +1544,34 @@ impl NonlinearRoad {
                 drop(current.take());
                 let factor = self.factor(&k, &next, drive)?;
                 current = Some((factor, k));
-                active = next;
             }
-            let (factor, k) = current.as_ref().expect("factorized above");
+            active = next;
+            let (factor, k) = current.as_mut().expect("factorized above");
             let (lu, symbolic) = match factor {
-                Factor::Reduced { llt, active } => {
-                    self.reduced_step(llt, active, k, &mut s, &r0, drive);
+                Factor::Reduced(f) => {
+                    // The step's active set is its linearised problem's, found on
+                    // this factorization through its border: the gaps are linear
+                    // in the unknowns, so a trial step's gaps and multipliers are
+                    // exact for that problem, and the primal-dual rule on them
+                    // moves the set until it holds.
+                    let from = s.clone();
+                    for _ in 0..MAX_INNER {
+                        s = from.clone();
+                        self.reduced_step(f, k, &mut s, &r0, drive);
+                        if !s.delta.is_finite() {
+                            break;
+                        }
+                        let inner: Vec<bool> = (0..m)
+                            .map(|kk| {
+                                s.lambda[kk] - c * (self.free_radius - s.delta - self.x(&s.q, kk))
+                                    > 0.0
+                            })
+                            .collect();
+                        if inner == active || !self.retarget(f, k, &inner) {
+                            break;
+                        }
+                        active = inner;
+                    }
                     if !s.delta.is_finite() {
                         break;
                     }
@@ -1298,15 +1616,9 @@ impl NonlinearRoad {
     /// gradients preconditioned with `llt` (a factorization of a nearby tangent
     /// for the same active set), from `llt`'s own solution. `None` where it does
     /// not reach [`RATE_TOLERANCE`] within [`RATE_ITERATIONS`].
-    fn refined_solve(
-        &self,
-        llt: &Cholesky,
-        active: &[bool],
-        k: &StationMatrix,
-        b: &[f64],
-    ) -> Option<Vec<f64>> {
+    fn refined_solve(&self, f: &ReducedFactor, k: &StationMatrix, b: &[f64]) -> Option<Vec<f64>> {
         let n = self.q0.len();
-        let free = self.free(active);
+        let free = self.free(f.target.as_ref().map_or(&f.active, |t| &t.active));
         let mask = |v: &mut [f64]| {
             for (x, f) in v.iter_mut().zip(&free) {
                 if !*f {
@@ -1321,7 +1633,7 @@ impl NonlinearRoad {
         };
         let precondition = |v: &[f64]| {
             let mut cols = vec![v.to_vec()];
-            self.reduced_solve(llt, active, &mut cols);
+            self.reduced_solve(f, &mut cols);
             cols.pop().expect("one column")
         };
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
@@ -1363,27 +1675,28 @@ impl NonlinearRoad {
     }
 
     /// Rates `d/d delta` of a settled state with tangent `k`, its patch held;
-    /// `factor` is the last factorization on the way to it, for the same active
-    /// set, whose tangent may be a few steps old: the reduced system is then
+    /// `factor` is the last factorization on the way to it, prepared for its
+    /// active set, whose tangent may be a few steps old: the reduced system is then
     /// solved on `k` itself by conjugate gradients preconditioned with it (and
     /// refactorized where they do not converge), the saddle point refactorized.
     /// `factor` is dropped before any new factorization, so that two are never
     /// held at once.
     fn rate(&self, factor: Factor, k: &StationMatrix, drive: Drive) -> Result<Rate> {
         let (m, n) = (self.candidates.len(), self.q0.len());
+        let active = factor.active().to_vec();
         let (q, lambda) = match factor {
-            Factor::Reduced { llt, active } => {
+            Factor::Reduced(f) => {
                 // d dq' = z1 - v1 with the prescribed normals moving by -1.
                 let (_, v1) = self.prescribed(&active, |_| 0.0);
                 let b = self.turned_product(k, &v1);
-                let refined = self.refined_solve(&llt, &active, k, &b);
-                drop(llt);
+                let refined = self.refined_solve(&f, k, &b);
+                drop(f);
                 let z1 = match refined {
                     Some(z) => z,
                     None => match self.factor(k, &active, drive)? {
-                        Factor::Reduced { llt, active } => {
+                        Factor::Reduced(fresh) => {
                             let mut cols = vec![b];
-                            self.reduced_solve(&llt, &active, &mut cols);
+                            self.reduced_solve(&fresh, &mut cols);
                             cols.pop().expect("one column")
                         }
                         // A factorization of `k` itself, where its Cholesky failed.
@@ -1406,7 +1719,7 @@ impl NonlinearRoad {
                     .collect();
                 (slope, lambda)
             }
-            Factor::SaddlePoint { lu, active, .. } => {
+            Factor::SaddlePoint { lu, .. } => {
                 drop(lu);
                 let (lu, symbolic) = self.saddle_lu(k, &active, drive)?;
                 return self.saddle_rate(&lu, &symbolic, drive);

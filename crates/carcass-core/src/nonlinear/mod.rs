@@ -40,10 +40,13 @@ pub struct NewtonStep {
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum StepSolve {
-    /// A tangent evaluated at the iterate and factorized.
+    /// A tangent evaluated at the iterate and factorized (on the road, with the
+    /// trial steps on that factorization that find the step's active set).
     Factorized,
     /// The last factorization reused with the new residual (a chord step: one
-    /// evaluation of the residual and one back-substitution).
+    /// evaluation of the residual and one back-substitution; on the road, with a
+    /// back-substitution for each normal whose contact status differs from the
+    /// factorized one's and was not bordered before).
     Chord,
     /// No step: the iterate was found converged.
     None,
