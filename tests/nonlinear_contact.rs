@@ -407,15 +407,22 @@ fn the_loaded_profile_sits_on_the_road_and_is_symmetric() {
     );
 }
 
-/// The saddle-point LU (the fallback where the reduced tangent is not positive
-/// definite, and the reference) solves the same Newton systems as the default
-/// Cholesky of the reduced tangent: the same settled load and stiffness within 1e-9
-/// (measured: the same load, the stiffness 4e-13 apart), on the grid of the memory
-/// bound's test.
+/// The default linear algebra against a second one on the same equations. The
+/// default solves each Newton step on the reduced tangent's Cholesky, reuses a
+/// factorization for chord steps, and finds a step's active set on it by trial
+/// steps through a border of the normals whose status changed; the saddle-point LU
+/// (the fallback where the reduced tangent is not positive definite, and the
+/// reference) solves every step's system `[K A^T; A 0]` with pivoting and never
+/// borders. Both settle to the same states, on the grid of the memory bound's test:
+/// the load, the deflection and the stiffness within 1e-9 (measured: the loads at
+/// most 3e-15 apart, the stiffnesses 8e-11 at 0.9 in) and every contact force
+/// within 1e-6 of the largest.
+/// (In debug builds every reduced solve is also checked against the system it
+/// solved, bordered or not.)
 #[test]
-fn the_saddle_point_lu_settles_where_the_reduced_cholesky_does() {
+fn the_saddle_point_lu_settles_where_the_bordered_cholesky_does() {
     let grid = Grid::new(21, 36, "grid").unwrap();
-    let answer = |solver| {
+    let build = |solver| {
         let setup = RoadSetup {
             grid,
             tread_offset: 0.0,
@@ -423,33 +430,53 @@ fn the_saddle_point_lu_settles_where_the_reduced_cholesky_does() {
             newton: Newton::DEFAULT,
             solver,
         };
-        let road = NonlinearRoad::build(&brewer(), 95.0, &setup, &mut Silent).expect("builds");
-        let s = checked(&road, Drive::Deflection(0.6));
-        (s.load, s.stiffness, road.saddle_point_bytes().is_some())
+        NonlinearRoad::build(&brewer(), 95.0, &setup, &mut Silent).expect("builds")
     };
     let (cholesky, lu) = (
-        answer(LinearSolver::Reduced),
-        answer(LinearSolver::SaddlePoint),
+        build(LinearSolver::Reduced),
+        build(LinearSolver::SaddlePoint),
     );
     assert!(
-        !cholesky.2 && lu.2,
-        "which factorization ran: {cholesky:?} {lu:?}"
+        cholesky.saddle_point_bytes().is_none() && lu.saddle_point_bytes().is_some(),
+        "which factorization ran"
     );
-    eprintln!(
-        "LU against Cholesky: load {:.1e}, stiffness {:.1e} relative",
-        (lu.0 - cholesky.0).abs() / cholesky.0,
-        (lu.1 - cholesky.1).abs() / cholesky.1
-    );
-    assert!(
-        (lu.0 - cholesky.0).abs() <= 1e-9 * cholesky.0,
-        "load {} by LU, {} by Cholesky",
-        lu.0,
-        cholesky.0
-    );
-    assert!(
-        (lu.1 - cholesky.1).abs() <= 1e-9 * cholesky.1,
-        "stiffness {} by LU, {} by Cholesky",
-        lu.1,
-        cholesky.1
-    );
+    for drive in [
+        Drive::Deflection(0.3),
+        Drive::Deflection(0.6),
+        Drive::Deflection(0.9),
+        Drive::Load(1500.0),
+    ] {
+        let (a, b) = (checked(&cholesky, drive), checked(&lu, drive));
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs();
+        eprintln!(
+            "{drive:?}: LU against Cholesky: load {:.1e}, stiffness {:.1e} relative",
+            (b.load - a.load).abs() / a.load,
+            (b.stiffness - a.stiffness).abs() / a.stiffness
+        );
+        assert!(
+            close(b.load, a.load),
+            "{drive:?}: load {} by LU, {} by Cholesky",
+            b.load,
+            a.load
+        );
+        assert!(
+            close(b.deflection, a.deflection),
+            "{drive:?}: deflection {} by LU, {} by Cholesky",
+            b.deflection,
+            a.deflection
+        );
+        assert!(
+            close(b.stiffness, a.stiffness),
+            "{drive:?}: stiffness {} by LU, {} by Cholesky",
+            b.stiffness,
+            a.stiffness
+        );
+        let largest = a.forces.iter().fold(0.0f64, |m, f| m.max(*f));
+        for (fa, fb) in a.forces.iter().zip(&b.forces) {
+            assert!(
+                (fa - fb).abs() <= 1e-6 * largest,
+                "{drive:?}: force {fb} by LU, {fa} by Cholesky"
+            );
+        }
+    }
 }
