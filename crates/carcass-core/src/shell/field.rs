@@ -65,13 +65,13 @@ impl StationMatrix {
             for (k, block) in self.blocks[j].iter().enumerate() {
                 let jj = (j as i64 + k as i64 - 2).rem_euclid(n as i64) as usize;
                 let xj = &x[jj * nd..(jj + 1) * nd];
-                for p in 0..nd {
-                    let (lo, hi) = block.row_range(p);
-                    let mut acc = 0.0;
-                    for q in lo..=hi {
-                        acc += block.get(p, q) * xj[q];
-                    }
-                    yj[p] += acc;
+                for (p, y) in yj.iter_mut().enumerate() {
+                    let (lo, row) = block.row(p);
+                    *y += row
+                        .iter()
+                        .zip(&xj[lo..lo + row.len()])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
                 }
             }
         }

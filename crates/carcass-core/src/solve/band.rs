@@ -84,13 +84,20 @@ impl<T: Copy + Default + AddAssign + Mul<Output = T>> Band<T> {
         (i.saturating_sub(self.kb), (i + self.kb).min(self.n - 1))
     }
 
+    /// Row `i`'s stored entries, columns `lo..=hi` of [`Band::row_range`], with `lo`.
+    #[inline]
+    pub fn row(&self, i: usize) -> (usize, &[T]) {
+        let (lo, hi) = self.row_range(i);
+        let start = self.idx(i, lo);
+        (lo, &self.data[start..=start + (hi - lo)])
+    }
+
     /// `y = A x`.
     pub fn mul_vec(&self, x: &[T]) -> Vec<T> {
         (0..self.n)
             .map(|i| {
-                let (lo, hi) = self.row_range(i);
-                let start = self.idx(i, lo);
-                let row = &self.data[start..=start + (hi - lo)];
+                let (lo, row) = self.row(i);
+                let hi = lo + row.len() - 1;
                 let mut acc = T::default();
                 for (a, b) in row.iter().zip(&x[lo..=hi]) {
                     acc += *a * *b;
