@@ -408,7 +408,7 @@ struct ReducedFactor {
     /// unknowns free in `M`) and `M^-1 b`, kept while the factorization is.
     border: HashMap<usize, Border>,
     /// The other active set and the factorized dense system of its border.
-    target: Option<Target>,
+    target: Option<Box<Target>>,
 }
 
 struct Border {
@@ -1232,12 +1232,12 @@ impl NonlinearRoad {
         if !schur.is_invertible() {
             return false;
         }
-        f.target = Some(Target {
+        f.target = Some(Box::new(Target {
             active: active.to_vec(),
             unknowns,
             released,
             schur,
-        });
+        }));
         true
     }
 
