@@ -10,6 +10,7 @@
 //! - [`report`]: the JSON schema of answers (inflation and axle force), with checks
 //!   and validity verdicts.
 //! - [`figures`]: the solver's SVG figures; [`plot`]: the SVG charts they are drawn with.
+//! - `objects`: request types read from JSON objects alone, not their fields' sequence.
 //! - [`finite`]: answers as JSON, refused when a number in them is not finite.
 //! - [`loaded`]: the loaded tire of either shell theory and its answers, for the CLI
 //!   and the job runner.
@@ -20,6 +21,7 @@ pub mod cli;
 pub mod figures;
 pub mod finite;
 pub mod loaded;
+mod objects;
 pub mod plot;
 pub mod report;
 pub mod service;

@@ -1,7 +1,8 @@
 //! The wire format of a tire spec (JSON), and its one-way trip into core types.
 //!
 //! Parse, don't validate: JSON becomes a [`TireSpec`] by serde (unknown fields are
-//! rejected, and a type error names its JSON path), and a [`TireSpec`] becomes a
+//! rejected, an array where the schema says object is refused (`objects`), and a
+//! type error names its JSON path), and a [`TireSpec`] becomes a
 //! validated [`carcass_core::tire::Tire`] by [`TireSpec::validate`], which names the
 //! offending field in every error. Past that point nothing is re-checked.
 //!
@@ -26,7 +27,7 @@ use utoipa::ToSchema;
 
 /// A complete tire spec.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct TireSpec {
     /// Free text.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -59,7 +60,7 @@ pub enum UnitsSpec {
 
 /// The meridian: a chain of lines and arcs, or a spline through points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
+#[serde(remote = "Self", rename_all = "lowercase", deny_unknown_fields)]
 pub enum MeridianSpec {
     Chain {
         /// (r, z) of the start bead.
@@ -74,7 +75,7 @@ pub enum MeridianSpec {
 
 /// One segment, starting where the previous one ends.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "lowercase", deny_unknown_fields)]
+#[serde(remote = "Self", rename_all = "lowercase", deny_unknown_fields)]
 pub enum SegmentSpec {
     Line {
         to: [f64; 2],
@@ -99,7 +100,7 @@ pub enum DirectionSpec {
 /// A laminate over `[from, to)` of the normalised meridian arc length. Give exactly
 /// one of `abd`, `isotropic`, `plies`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct RegionSpec {
     pub from: f64,
     pub to: f64,
@@ -114,7 +115,7 @@ pub struct RegionSpec {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct IsotropicSpec {
     pub youngs_modulus: f64,
     pub poisson_ratio: f64,
@@ -123,7 +124,7 @@ pub struct IsotropicSpec {
 
 /// One ply: give exactly one of `lamina` and `cord_rubber`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct PlySpec {
     /// Cord angle from the meridian direction toward increasing xi, degrees.
     pub angle_from_meridian_deg: f64,
@@ -135,7 +136,7 @@ pub struct PlySpec {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct LaminaSpec {
     pub e1: f64,
     pub e2: f64,
@@ -145,7 +146,7 @@ pub struct LaminaSpec {
 
 /// Cord and rubber constants, combined by the Halpin-Tsai equations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct CordRubberSpec {
     pub cord_modulus: f64,
     pub cord_poisson: f64,
@@ -155,7 +156,7 @@ pub struct CordRubberSpec {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SupportsSpec {
     pub start: EndSupportSpec,
     pub end: EndSupportSpec,
@@ -179,7 +180,7 @@ pub enum PresetSpec {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct EachSupportSpec {
     pub u: FixitySpec,
     pub v: FixitySpec,
@@ -197,7 +198,7 @@ pub enum FixitySpec {
 
 /// (meridional, circumferential, normal) components; absent ones are zero.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct ComponentsSpec {
     #[serde(default)]
     pub meridional: f64,
@@ -214,7 +215,7 @@ impl ComponentsSpec {
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct LoadsSpec {
     /// Inflation pressure.
     #[serde(default)]
@@ -231,7 +232,7 @@ pub struct LoadsSpec {
 
 /// A concentrated force at (s, xi).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct PointLoadSpec {
     /// Arc length from the start bead.
     pub s: f64,
@@ -241,7 +242,7 @@ pub struct PointLoadSpec {
 
 /// A uniform traction (force per area) over s in [a, b], xi in [c, d] degrees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct PatchLoadSpec {
     pub s: [f64; 2],
     pub xi_deg: [f64; 2],
@@ -257,7 +258,7 @@ pub enum EndSpec {
 
 /// A ring load along a bead, uniform around the circumference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct EdgeLoadSpec {
     pub at: EndSpec,
     #[serde(default)]
@@ -269,7 +270,7 @@ pub struct EdgeLoadSpec {
 
 /// Steady spin: centrifugal load `areal_density * speed^2 * r`, radial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SpinSpec {
     pub speed_rad_s: f64,
     /// lbm/in^2 (inch-pound) or kg/m^2 (SI).
@@ -278,7 +279,7 @@ pub struct SpinSpec {
 
 /// Node counts of a grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct GridSpec {
     pub n_phi: usize,
     pub n_xi: usize,
@@ -287,7 +288,7 @@ pub struct GridSpec {
 /// A tire's default grid: node counts, and the spacing of the meridian nodes, which
 /// every grid of the tire keeps (a request that names its own counts included).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct TireGridSpec {
     pub n_phi: usize,
     pub n_xi: usize,
@@ -304,7 +305,7 @@ pub struct TireGridSpec {
 /// at both ends of every refined interval. A clamped edge's boundary layer is about
 /// `sqrt(R t)` long: a width of that and a ratio of 5 to 20 suit it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct SpacingSpec {
     /// Refinement at both beads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -316,7 +317,7 @@ pub struct SpacingSpec {
 
 /// How much denser, over what length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct GradingSpec {
     /// Node density at the place over the density far from it, 1 to 1000.
     pub ratio: f64,
@@ -327,7 +328,7 @@ pub struct GradingSpec {
 /// A refinement around `s`: one arc length (a load line, say) or an interval
 /// `[a, b]` (a region).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct RefineSpec {
     pub s: PlaceSpec,
     pub ratio: f64,
@@ -374,6 +375,30 @@ impl TireGridSpec {
         Spacing::new(refinements, length)
     }
 }
+
+crate::objects::objects_only!(
+    TireSpec,
+    MeridianSpec,
+    SegmentSpec,
+    RegionSpec,
+    IsotropicSpec,
+    PlySpec,
+    LaminaSpec,
+    CordRubberSpec,
+    SupportsSpec,
+    EachSupportSpec,
+    ComponentsSpec,
+    LoadsSpec,
+    PointLoadSpec,
+    PatchLoadSpec,
+    EdgeLoadSpec,
+    SpinSpec,
+    GridSpec,
+    TireGridSpec,
+    SpacingSpec,
+    GradingSpec,
+    RefineSpec,
+);
 
 /// A JSON document that does not parse as a spec: where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

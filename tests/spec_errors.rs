@@ -394,3 +394,158 @@ fn a_duplicate_key_is_refused_with_its_path() {
         assert!(err.message.contains("duplicate field"), "{}", err.message);
     }
 }
+
+/// The Brewer spec with every object of the schema in it at least once: plies of
+/// both kinds, an isotropic region, supports by degree of freedom, every load and a
+/// graded grid. It parses (it need not validate).
+fn every_object() -> Value {
+    with(|d| {
+        let laminate = d["laminate"].as_array_mut().unwrap();
+        laminate[0]["to"] = json!(0.5);
+        laminate.push(json!({
+            "from": 0.5, "to": 1.0,
+            "plies": [
+                {"angle_from_meridian_deg": 30.0, "thickness": 0.05,
+                 "lamina": {"e1": 1e6, "e2": 1e5, "g12": 5e4, "nu12": 0.3}},
+                {"angle_from_meridian_deg": -30.0, "thickness": 0.05,
+                 "cord_rubber": {"cord_modulus": 1e6, "cord_poisson": 0.3,
+                                 "rubber_modulus": 500.0, "rubber_poisson": 0.49,
+                                 "cord_volume_fraction": 0.2}}
+            ]
+        }));
+        laminate.push(json!({
+            "from": 0.9, "to": 1.0,
+            "isotropic": {"youngs_modulus": 1e5, "poisson_ratio": 0.3, "thickness": 0.2}
+        }));
+        d["supports"]["end"] =
+            json!({"u": "fixed", "v": "fixed", "w": "fixed", "rotation": "free"});
+        d["loads"] = json!({
+            "pressure": 95.0,
+            "point": [{"s": 8.0, "xi_deg": 0.0, "force": {"normal": -10.0}}],
+            "patch": [{"s": [7.0, 9.0], "xi_deg": [-5.0, 5.0], "traction": {"normal": -1.0}}],
+            "edge": [{"at": "start", "force_per_length": {"meridional": 1.0}, "moment_per_length": 0.5}],
+            "spin": {"speed_rad_s": 10.0, "areal_density": 1e-4}
+        });
+        d["grid"] = json!({
+            "n_phi": 61, "n_xi": 180,
+            "spacing": {"beads": {"ratio": 5.0, "width": 1.0},
+                        "refine": [{"s": 8.0, "ratio": 2.0, "width": 1.0}]}
+        });
+    })
+}
+
+/// Every object node of `doc` with its JSON path in the parser's notation.
+fn objects(doc: &Value, path: &str, out: &mut Vec<String>) {
+    match doc {
+        Value::Object(m) => {
+            out.push(if path.is_empty() {
+                ".".into()
+            } else {
+                path.into()
+            });
+            for (k, v) in m {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                objects(v, &p, out);
+            }
+        }
+        Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                objects(v, &format!("{path}[{i}]"), out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The node of `doc` at a path from [`objects`].
+fn node_at<'a>(doc: &'a mut Value, path: &str) -> &'a mut Value {
+    if path == "." {
+        return doc;
+    }
+    let mut node = doc;
+    for part in path.split('.') {
+        let (key, indices) = part.split_once('[').map_or((part, ""), |(k, i)| (k, i));
+        node = &mut node[key];
+        for i in indices.split('[').filter(|i| !i.is_empty()) {
+            node = &mut node[i.trim_end_matches(']').parse::<usize>().unwrap()];
+        }
+    }
+    node
+}
+
+/// serde's derived `Deserialize` for a struct also takes a sequence of its fields in
+/// order; the schema says object. Each object of the spec written as an array of its
+/// values is refused at its own path, not read as the object (nor refused deeper in).
+#[test]
+fn an_array_where_the_schema_says_object_is_refused_at_its_path() {
+    let doc = every_object();
+    TireSpec::from_json(&serde_json::to_vec(&doc).unwrap()).unwrap();
+    let mut paths = Vec::new();
+    objects(&doc, "", &mut paths);
+    assert!(paths.len() > 30, "{paths:?}");
+    for path in paths {
+        let mut edited = doc.clone();
+        let node = node_at(&mut edited, &path);
+        *node = Value::Array(node.as_object().unwrap().values().cloned().collect());
+        let err = TireSpec::from_json(&serde_json::to_vec(&edited).unwrap())
+            .expect_err(&format!("an array at {path} was accepted"));
+        assert_eq!(err.path, path, "{}", err.message);
+    }
+    // The fields in their declared order, which the derived sequence form reads as
+    // the object itself: refused, saying an object is expected.
+    let b = brewer();
+    let supports = json!(["fixed", "fixed", "fixed", "free"]);
+    for (edited, path) in [
+        (
+            json!([
+                b["name"],
+                b["notes"],
+                b["units"],
+                b["meridian"],
+                b["laminate"],
+                b["supports"],
+                b["loads"],
+                b["grid"]
+            ]),
+            ".",
+        ),
+        (with(|d| d["grid"] = json!([61, 180])), "grid"),
+        (with(|d| d["loads"] = json!([95.0])), "loads"),
+        (
+            with(|d| d["supports"]["start"] = supports.clone()),
+            "supports.start",
+        ),
+        (
+            with(|d| {
+                d["meridian"]["chain"] = json!([[9.125, -3.5], d["meridian"]["chain"]["segments"]])
+            }),
+            "meridian.chain",
+        ),
+        (
+            with(|d| {
+                d["meridian"]["chain"]["segments"][1]["arc"] =
+                    json!([[14.720845, 0.763057], [4.75, 0.0]])
+            }),
+            "meridian.chain.segments[1].arc",
+        ),
+        (
+            with(|d| d["loads"]["point"] = json!([[8.0, 0.0, []]])),
+            "loads.point[0]",
+        ),
+    ] {
+        let err = TireSpec::from_json(&serde_json::to_vec(&edited).unwrap())
+            .expect_err(&format!("an array at {path} was accepted"));
+        assert_eq!(err.path, path, "{}", err.message);
+        if path != "supports.start" {
+            assert!(
+                err.message.contains("expected an object"),
+                "{path}: {}",
+                err.message
+            );
+        }
+    }
+}

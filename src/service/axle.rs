@@ -73,7 +73,7 @@ impl From<AxleDetail> for Detail {
 
 /// Axle forces of a tire inflated and pressed on a flat road.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct AxleForceRequest {
     /// Inflation pressure in the tire's units, positive.
     pub pressure: f64,
@@ -107,6 +107,8 @@ pub struct AxleForceRequest {
     #[serde(default)]
     pub model: ModelSpec,
 }
+
+crate::objects::objects_only!(AxleForceRequest);
 
 /// The same as [`AxleForceRequest`], as query parameters; also the query of a loaded
 /// figure, so that one query string names one loaded state for both.

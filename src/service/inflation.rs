@@ -44,7 +44,7 @@ use utoipa::{IntoParams, ToSchema};
 
 /// An inflation solve of a stored tire.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct InflationRequest {
     /// Inflation pressure in the tire's units (psi or Pa), positive.
     pub pressure: f64,
@@ -61,6 +61,8 @@ pub struct InflationRequest {
     #[serde(default)]
     pub model: ModelSpec,
 }
+
+crate::objects::objects_only!(InflationRequest);
 
 /// The same as [`InflationRequest`], as query parameters.
 #[derive(Debug, Deserialize, IntoParams)]

@@ -485,3 +485,61 @@ async fn a_sweep_pressure_beyond_the_strain_range_is_named_by_its_index() {
     );
     assert_eq!(done["error"]["field"], "pressures[1]", "{done}");
 }
+
+/// A request body or an object in it written as an array of its fields in order
+/// (which serde's derived struct reader would take) is refused 422 naming the
+/// field (the whole body by its detail), on every route that reads a body: the spec, a job, an inflation and an
+/// axle force.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_array_where_the_schema_says_object_is_refused_by_name() {
+    let dir = temp_dir("arrays");
+    let s = Server::start(settings(dir.path())).await;
+    let id = s.create_brewer().await;
+    let b = brewer();
+    // Its values in key order: refused at the document, not deeper in.
+    let spec_array = Value::Array(b.as_object().unwrap().values().cloned().collect());
+    let mut grid_array = b.clone();
+    grid_array["grid"] = json!([61, 180]);
+    let job = |spec: &Value| json!({"kind": "solve", "spec": spec});
+    for (path, body, field) in [
+        ("/v1/tires".to_string(), spec_array.clone(), "."),
+        ("/v1/tires".to_string(), grid_array.clone(), "grid"),
+        ("/v1/jobs".to_string(), json!(["solve", b]), "."),
+        ("/v1/jobs".to_string(), job(&spec_array), "spec"),
+        ("/v1/jobs".to_string(), job(&grid_array), "spec.grid"),
+        (
+            "/v1/jobs".to_string(),
+            json!({"kind": "solve", "tire_id": id, "grid": [21, 36]}),
+            "grid",
+        ),
+        (format!("/v1/tires/{id}/inflation"), json!([95.0]), "."),
+        (
+            format!("/v1/tires/{id}/inflation"),
+            json!({"pressure": 95.0, "grid": [21, 36]}),
+            "grid",
+        ),
+        (
+            format!("/v1/tires/{id}/axle-force"),
+            json!([95.0, 3000.0]),
+            ".",
+        ),
+    ] {
+        let p = problem(
+            s.post(&path, &body).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid-body",
+        )
+        .await;
+        // The whole body has no field (the problem's `field` is left out) and its
+        // detail says ".".
+        let named = if field == "." {
+            Value::Null
+        } else {
+            json!(field)
+        };
+        assert_eq!(p["field"], named, "{path} {body}: {p}");
+        let detail = p["detail"].as_str().unwrap();
+        assert!(detail.starts_with(&format!("{field}: ")), "{path}: {p}");
+        assert!(detail.contains("expected an object"), "{path}: {p}");
+    }
+}

@@ -22,7 +22,7 @@ pub const MAX_SWEEP_POINTS: usize = 200;
 
 /// Work to run in the background: a full solve or a sweep of the loaded tire.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(remote = "Self", deny_unknown_fields)]
 pub struct JobRequest {
     /// What to compute; a full solve when absent.
     #[serde(default)]
@@ -75,6 +75,8 @@ pub struct JobRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_deflection: Option<f64>,
 }
+
+crate::objects::objects_only!(JobRequest);
 
 fn is_linear(m: &ModelSpec) -> bool {
     *m == ModelSpec::Linear
