@@ -600,6 +600,16 @@ async fn a_nonlinear_sweep_is_admitted_on_the_nonlinear_roads_bound() {
     )
     .await;
     assert_eq!(p["field"], "grid", "{p}");
+    // The refusal names the bound it holds, the nonlinear road's (as the road's own
+    // build says), not the fourier route's.
+    let detail = p["detail"].as_str().unwrap();
+    assert!(
+        detail.contains(&format!(
+            "for the {} route",
+            carcass_core::nonlinear::contact::ROUTE
+        )) && !detail.contains("fourier"),
+        "{detail}"
+    );
     problem(
         s.get(&format!(
             "/v1/tires/{id}/axle-force?pressure=95&deflection=0.5&n_phi=21&n_xi=36&max_deflection=0.6&model=nonlinear"

@@ -344,7 +344,19 @@ impl JobRequest {
                 }
             }
         };
-        grid.check_memory(route, need, budget)?;
+        // A refusal names what the bound is of: a nonlinear sweep's is the road's.
+        let bounded = match &plan {
+            Plan::LoadDeflection {
+                model: ModelSpec::Nonlinear,
+                ..
+            }
+            | Plan::StiffnessVsPressure {
+                model: ModelSpec::Nonlinear,
+                ..
+            } => carcass_core::nonlinear::contact::ROUTE,
+            _ => route.name(),
+        };
+        grid.check_bytes(bounded, need, budget)?;
         Ok(Checked {
             tire,
             tire_id: spec.id().into(),

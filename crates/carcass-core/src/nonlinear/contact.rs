@@ -127,8 +127,9 @@ const BUILD_STEPS: usize = 8;
 /// A gap below `-GAP_TOLERANCE * R_f` is a penetration.
 const GAP_TOLERANCE: f64 = 1e-9;
 
-/// The route a memory refusal names: the road, and its saddle-point LU.
-const ROUTE: &str = "nonlinear";
+/// The route a memory refusal names: the road (here and wherever a road's bound is
+/// admitted, a job's or a request's), and its saddle-point LU.
+pub const ROUTE: &str = "nonlinear";
 const SADDLE_ROUTE: &str = "nonlinear saddle-point LU";
 
 /// Nodes along the meridian that one node's tangent rows reach.
