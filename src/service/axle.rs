@@ -30,7 +30,7 @@ use super::answer::{answer, figure, figure_name};
 use super::cache::{ContactKey, Lookup, ReportKey};
 use super::error::{ApiError, Problem};
 use super::extract::{Body, PathParams, Query};
-use super::input::{axle_bytes, positive, resolve_grid, RequestPart};
+use super::input::{axle_bytes, nonlinear_axle_bytes, positive, resolve_grid, RequestPart};
 use super::jobs::{enqueue, Job, JobRequest};
 use super::store::JobKind;
 use super::tires::TireEntry;
@@ -228,9 +228,20 @@ impl Loading {
         let pressure = positive(self.pressure, "pressure", part)?;
         let drive = drive(self.vertical_load, self.deflection, part)?;
         let route: Route = self.route.into();
-        let grid = resolve_grid(tire, self.n_phi, self.n_xi, route, part, budget, |g| {
-            axle_bytes(&tire.tire, g, route)
-        })?;
+        // A nonlinear answer's bound is its road's: held to the job budget when the
+        // road is queued to be built, to this budget when it is kept (`kept_road`).
+        let grid = resolve_grid(
+            tire,
+            self.n_phi,
+            self.n_xi,
+            route,
+            part,
+            budget,
+            |g| match self.model {
+                ModelSpec::Linear => axle_bytes(&tire.tire, g, route),
+                ModelSpec::Nonlinear => 0,
+            },
+        )?;
         let setup = contact_setup(
             grid,
             route,
@@ -314,7 +325,7 @@ async fn nonlinear_axle(
     detail: Detail,
 ) -> Result<Response, ApiError> {
     let key = ContactKey::nonlinear(Arc::clone(&tire.id), loaded.pressure, &loaded.setup);
-    let road = match state.nonlinear.peek(&key) {
+    let road = match kept_road(&state, &tire, &loaded, &key)? {
         Some(road) => road,
         None => return queued(&state, &caller, &tire, &loaded).await,
     };
@@ -340,6 +351,27 @@ async fn nonlinear_axle(
         },
     )
     .await
+}
+
+/// The nonlinear road `loaded` asks, if this replica keeps it, its answer admitted
+/// on the request path's budget by the nonlinear answer's own bound (the road's,
+/// `Grid::nonlinear_road_bytes`, and its report's share), not the linear contact's.
+fn kept_road(
+    state: &AppState,
+    tire: &TireEntry,
+    loaded: &Loaded,
+    key: &ContactKey,
+) -> Result<Option<Arc<NonlinearRoad>>, ApiError> {
+    let Some(road) = state.nonlinear.peek(key) else {
+        return Ok(None);
+    };
+    let grid = &loaded.setup.grid;
+    grid.check_bytes(
+        carcass_core::nonlinear::contact::ROUTE,
+        nonlinear_axle_bytes(&tire.tire, grid),
+        state.settings.contact_cache_bytes,
+    )?;
+    Ok(Some(road))
 }
 
 /// A `load-deflection` job of the one point `loaded` asks, with the nonlinear model:
@@ -464,7 +496,7 @@ pub async fn plot(
     let units = tire.tire.units;
     if loaded.model == ModelSpec::Nonlinear {
         let key = ContactKey::nonlinear(Arc::clone(&tire.id), loaded.pressure, &loaded.setup);
-        let road = match state.nonlinear.peek(&key) {
+        let road = match kept_road(&state, &tire, &loaded, &key)? {
             Some(road) => road,
             None => return queued(&state, &caller, &tire, &loaded).await,
         };

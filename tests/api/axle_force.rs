@@ -459,3 +459,58 @@ async fn nonlinear_axle_forces_are_prepared_by_a_job_then_served() {
         assert!(v.iter().any(|x| *x != 0.0), "{name} is all zero");
     }
 }
+
+/// A nonlinear answer from a kept road is admitted on the nonlinear answer's own
+/// bound (`Grid::nonlinear_road_bytes` and its report's share), not the linear
+/// contact's: with the request budget between the two, the road is built by its job
+/// (held to the job budget), and the same request on the kept road, and its figure,
+/// are then refused `grid-too-large` naming the nonlinear route; the linear answer
+/// on that grid is within the budget and answered.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_nonlinear_answer_on_a_kept_road_is_admitted_on_the_nonlinear_bound() {
+    use carcass_core::grid::{Grid, Route};
+    let tire = brewer_tire();
+    let grid = Grid::new(21, 36, "grid").unwrap();
+    let linear = carcass::service::input::axle_bytes(&tire, &grid, Route::Fourier);
+    let nonlinear = carcass::service::input::nonlinear_axle_bytes(&tire, &grid);
+    assert!(linear < nonlinear - 1, "{linear} {nonlinear}");
+    let dir = temp_dir("axle-nonlinear-budget");
+    let s = Server::start(carcass::service::Settings {
+        contact_cache_bytes: nonlinear - 1,
+        ..settings(dir.path())
+    })
+    .await;
+    let id = s.create_brewer().await;
+    let query = format!(
+        "/v1/tires/{id}/axle-force?pressure=95&deflection=0.5&n_phi=21&n_xi=36&max_deflection=0.6&model=nonlinear"
+    );
+    let r = s.get(&query).await;
+    assert_eq!(r.status(), StatusCode::ACCEPTED);
+    let job: Value = r.json().await.unwrap();
+    let done = s
+        .finished_job(job["id"].as_str().unwrap(), Duration::from_secs(600))
+        .await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    for path in [
+        query.clone(),
+        query.replace("/axle-force?", "/axle-force/plots/contact-patch.svg?"),
+    ] {
+        let p = problem(
+            s.get(&path).await,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "grid-too-large",
+        )
+        .await;
+        assert_eq!(p["field"], "grid", "{path}: {p}");
+        let detail = p["detail"].as_str().unwrap();
+        assert!(
+            detail.contains(&format!(
+                "for the {} route",
+                carcass_core::nonlinear::contact::ROUTE
+            )),
+            "{path}: {detail}"
+        );
+    }
+    let r = s.get(&query.replace("&model=nonlinear", "")).await;
+    assert_eq!(r.status(), StatusCode::OK);
+}
