@@ -169,12 +169,17 @@ struct Problem<'a> {
 impl Problem<'_> {
     /// Residual and the norm of the external load, at pressure scale `level`.
     fn residual(&self, q: &[f64], level: f64) -> (Vec<f64>, f64) {
-        let loads = self.scaled(level);
-        let edges: Vec<f64> = self.edges.iter().map(|x| x * level / self.full()).collect();
-        let f = external(self.mesh, q, &loads, &edges);
+        let f = self.load(q, level);
         let g = AxisymmetricState::new(self.mesh, q).gradient(self.mesh, q.len());
         let r: Vec<f64> = g.iter().zip(&f).map(|(a, b)| a - b).collect();
         (r, norm(&f, &self.free))
+    }
+
+    /// The load vector at state `q` and level `level` of the full pressure.
+    fn load(&self, q: &[f64], level: f64) -> Vec<f64> {
+        let loads = self.scaled(level);
+        let edges: Vec<f64> = self.edges.iter().map(|x| x * level / self.full()).collect();
+        external(self.mesh, q, &loads, &edges)
     }
 
     fn full(&self) -> f64 {
@@ -380,7 +385,8 @@ pub fn inflate(
         &AxisymmetricState::new(&mesh, &q).gradient(&mesh, nd),
         &problem.free,
     );
-    let (_, load) = problem.residual(&q, full);
+    // The load alone: the residual would evaluate those internal forces again.
+    let load = norm(&problem.load(&q, full), &problem.free);
     // False too where either is not a number.
     let resolved = RESOLVED_LOAD * floor <= load;
     if !resolved {
