@@ -362,3 +362,65 @@ fn a_nonlinear_road_by_its_saddle_point_lu_allocates_within_what_it_is_checked_a
     }
     check(&rows);
 }
+
+/// What a built nonlinear road holds (the heap live after its build less before)
+/// against its weight in the cache (`NonlinearRoad::bytes`): an upper bound, and
+/// within 1.5 times, by either solver (the saddle-point LU's road keeps its symbolic LU).
+#[test]
+fn a_nonlinear_roads_weight_is_what_it_holds() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let tire = common::brewer();
+    // What the process keeps from its first solve on (thread pools, buffers of the
+    // allocator's users) is not the road's.
+    let grid = Grid::new(21, 36, "grid").unwrap();
+    drop(
+        NonlinearRoad::build(
+            &tire,
+            95.0,
+            &road_setup(&tire, grid, LinearSolver::Reduced),
+            &mut Silent,
+        )
+        .unwrap(),
+    );
+    let mut rows = Vec::new();
+    for (n_phi, n_xi) in [(21, 36), (15, 90), (41, 12)] {
+        for solver in [LinearSolver::Reduced, LinearSolver::SaddlePoint] {
+            let grid = Grid::new(n_phi, n_xi, "grid").unwrap();
+            let setup = road_setup(&tire, grid, solver);
+            let before = LIVE.load(Relaxed);
+            let road = NonlinearRoad::build(&tire, 95.0, &setup, &mut Silent).unwrap();
+            let held = (LIVE.load(Relaxed) - before) as u64;
+            let weight = road.bytes() as u64;
+            drop(road);
+            rows.push(Row {
+                what: format!("{n_phi} x {n_xi} road by {solver:?}, held against its weight"),
+                measured: held,
+                bound: weight,
+            });
+        }
+    }
+    let table: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            format!(
+                "{}: {} against {} bytes ({:.2}x)",
+                r.what,
+                r.measured,
+                r.bound,
+                r.bound as f64 / r.measured as f64
+            )
+        })
+        .collect();
+    let table = table.join("\n");
+    eprintln!("{table}");
+    for r in &rows {
+        assert!(
+            r.measured <= r.bound,
+            "weighs less than it holds: {}\n{table}",
+            r.what
+        );
+        // The LU fill it used to count (60 entries an unknown) weighed 1.9 times
+        // what 15 x 90 holds.
+        assert!(2 * r.bound <= 3 * r.measured, "loose: {}\n{table}", r.what);
+    }
+}

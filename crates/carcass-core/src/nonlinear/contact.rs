@@ -92,7 +92,7 @@ use crate::solve::lu::{self, SymbolicLu};
 use crate::solve::ordering::{self, Cholesky};
 use crate::solve::{fixed_dofs, rigid};
 use crate::tire::{Loads, Tire};
-use faer::sparse::linalg::cholesky::SymbolicCholesky;
+use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
@@ -673,19 +673,77 @@ impl NonlinearRoad {
         Ok(())
     }
 
-    /// Bytes held, for cache budgets: the table, the symbolic factorization's
-    /// estimate, the reduced matrix's pattern and the inflated state.
+    /// Bytes held, for cache budgets, counted from what the road keeps: the table
+    /// of settled states with their rates, the inflated state and the nonlinear
+    /// inflation's answer, the mesh (its bound, `Grid::mesh_bytes`, as a system's),
+    /// the candidates with their rows and frames, the reduced matrix's pattern and
+    /// the order of its entries, the symbolic Cholesky (the index vectors faer
+    /// exposes, and its row structure bounded by them) and the symbolic LU once the
+    /// saddle-point LU was needed ([`SymbolicLu::bytes`]). No numeric factor is
+    /// kept: each Newton step factorizes afresh.
     pub fn bytes(&self) -> usize {
-        let n = self.q0.len();
-        self.table.iter().map(|s| (s.q.len() + s.lambda.len()) * 8).sum::<usize>()
-            + n * 8 * 3
-            + self.candidates.len() * (std::mem::size_of::<Candidate>() + 24)
-            // The LU's fill: about 60 entries per unknown on these grids.
-            + n * 60 * 16
-            // The reduced matrix's pattern and the order of its entries.
-            + self.reduced_pattern.as_ref().map_or(0, |p| {
-                (p.len + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * 8
+        fn held<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let spectrum =
+            |s: &crate::spectrum::Spectrum| s.harmonics.values().map(held).sum::<usize>();
+        let table: usize = self
+            .table
+            .iter()
+            .map(|s| {
+                std::mem::size_of::<State>()
+                    + held(&s.q)
+                    + held(&s.lambda)
+                    + s.rate.as_ref().map_or(0, |r| held(&r.q) + held(&r.lambda))
             })
+            .sum();
+        let inflation = held(&self.inflation.state)
+            + held(&self.inflation.history)
+            + spectrum(&self.inflation.solution.loads)
+            + spectrum(&self.inflation.solution.displacements)
+            + spectrum(&self.inflation.solution.reactions)
+            + spectrum(&self.inflation.solution.fields);
+        let mesh = usize::try_from(self.mesh.grid.mesh_bytes()).unwrap_or(usize::MAX);
+        let words = std::mem::size_of::<usize>();
+        let pattern = self.reduced_pattern.as_ref().map_or(0, |p| {
+            (p.len + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * words
+        });
+        let llt = self.symbolic_llt.as_ref().map_or(0, |c| {
+            let perm = c.perm().map_or(0, |_| 2 * c.nrows());
+            let structure = match c.raw() {
+                SymbolicCholeskyRaw::Simplicial(s) => {
+                    // The column pointers, row indices and elimination tree.
+                    s.col_ptr().len() + s.row_idx().len() + s.nrows()
+                }
+                SymbolicCholeskyRaw::Supernodal(s) => {
+                    let supernodes = s.n_supernodes() + 1;
+                    // The supernodes' bounds, both column pointers and entry
+                    // counts, the row indices, and the row-major structure of the
+                    // supernodes (a pointer per column, at most an index per row
+                    // index of theirs).
+                    4 * supernodes + 2 * s.row_idx().len() + s.nrows() + 1
+                }
+            };
+            (perm + structure) * words
+        });
+        let lu = match self.symbolic_lu.get() {
+            Some(Ok((lu, _))) => usize::try_from(lu.bytes()).unwrap_or(usize::MAX),
+            _ => 0,
+        };
+        table
+            + inflation
+            + mesh
+            + held(&self.q0)
+            + held(&self.fixed)
+            + held(&self.edges)
+            + held(&self.offsets)
+            + held(&self.candidates)
+            + held(&self.rows)
+            + held(&self.frames)
+            + held(&self.slot)
+            + pattern
+            + llt
+            + lu
     }
 
     /// Deflections of the settled states of the table.

@@ -59,6 +59,13 @@ impl SymbolicLu {
         words.saturating_mul(8)
     }
 
+    /// Bytes held once built: the value itself and faer's column order both ways
+    /// (its simplicial analysis, forced here, keeps no structure of the factor).
+    pub fn bytes(&self) -> u64 {
+        let words = 2 * self.inner.ncols() * std::mem::size_of::<usize>();
+        (std::mem::size_of::<Self>() + words) as u64
+    }
+
     /// The column order (COLAMD) and the bound of the factor's entries of `pattern`.
     pub fn new(pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Self> {
         let fail = |what: &str, e: &dyn std::fmt::Debug| {
