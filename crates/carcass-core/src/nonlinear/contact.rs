@@ -105,6 +105,11 @@ const MAX_ITERATIONS: usize = 30;
 /// last step cut the relative residual by at least this factor.
 const CHORD: f64 = 0.1;
 
+/// A factorization is also reused while this many more chord steps at the last
+/// step's rate would reach the tolerance: a tangent and a factorization cost
+/// about as much as eight chord steps at 61 x 180 (0.6-0.8 s against 0.09 s).
+const CHORD_STEPS: i32 = 8;
+
 /// Most unknowns in the border of a factorization (the normals whose status
 /// differs from the active set it was made for) before a new one is made: each
 /// costs a back-substitution and a full-grid vector (`Grid::nonlinear_road_bytes`).
@@ -1571,7 +1576,10 @@ impl NonlinearRoad {
                     }
                 });
             // A factorization serves a changed active set through its border.
-            let chord = rel < CHORD * previous
+            let ratio = rel / previous;
+            let pays = ratio < CHORD
+                || (ratio < 1.0 && rel * ratio.powi(CHORD_STEPS) <= self.newton.tolerance);
+            let chord = pays
                 && current.as_mut().is_some_and(|(factor, k)| match factor {
                     Factor::Reduced(f) => self.retarget(f, k, &next),
                     Factor::SaddlePoint { active, .. } => *active == next,
