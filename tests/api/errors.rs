@@ -148,6 +148,11 @@ async fn bad_inputs_get_problem_json_naming_the_field() {
         .send()
         .await
         .unwrap();
+    // Refused unread, the connection closes: a client must not reuse it.
+    assert_eq!(
+        r.headers().get("connection").map(|v| v.as_bytes()),
+        Some(&b"close"[..])
+    );
     problem(r, StatusCode::PAYLOAD_TOO_LARGE, "body-too-large").await;
 
     // Inflation: pressures, grids, parameters.
