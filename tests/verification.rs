@@ -640,7 +640,7 @@ fn pinched_cylinder(grid: &str) -> carcass_core::tire::Tire {
         r#"{{"units":"inch-pound","meridian":{{"chain":{{"start":[300,0],"segments":[{{"line":{{"to":[300,600]}}}}]}}}},
         "laminate":{lam},
         "supports":{{"start":{{"u":"free","v":"fixed","w":"fixed","rotation":"free"}},"end":{{"u":"free","v":"fixed","w":"fixed","rotation":"free"}}}},
-        "loads":{{"point":[{{"s":300,"xi_deg":0,"force":[0,0,-1]}},{{"s":300,"xi_deg":180,"force":[0,0,-1]}}]}}{grid}}}"#,
+        "loads":{{"point":[{{"s":300,"xi_deg":0,"force":{{"normal":-1}}}},{{"s":300,"xi_deg":180,"force":{{"normal":-1}}}}]}}{grid}}}"#,
         lam = isotropic(3e6, 0.3, 3.0)
     );
     tire(&json)
