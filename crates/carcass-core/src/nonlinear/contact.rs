@@ -49,8 +49,9 @@
 //! every state and active set (decoupled or inactive rows keep their entries as
 //! zeros), so its fill-reducing ordering and symbolic factorization are computed
 //! once per tire and reused by every iteration and request. A factorization
-//! also serves the next steps while each step cuts the residual tenfold (chord
-//! steps: one evaluation of the internal forces and one back-substitution each),
+//! also serves the next steps while each step cuts the residual tenfold, or while
+//! a few more at its rate would reach the tolerance (chord steps: one evaluation
+//! of the internal forces and one back-substitution each),
 //! for its own active set or, through a border of the few normals whose status
 //! changed since (the Schur complement of the bordered system, see
 //! [`ReducedFactor`]), for a nearby one, exactly; and the rates of a settled state
@@ -386,9 +387,16 @@ impl Factor {
     /// The active set it solves for.
     fn active(&self) -> &[bool] {
         match self {
-            Factor::Reduced(f) => f.target.as_ref().map_or(&f.active, |t| &t.active),
+            Factor::Reduced(f) => f.solves_for(),
             Factor::SaddlePoint { active, .. } => active,
         }
+    }
+}
+
+impl ReducedFactor {
+    /// The active set it solves for: its target's, or its own.
+    fn solves_for(&self) -> &[bool] {
+        self.target.as_ref().map_or(&self.active, |t| &t.active)
     }
 }
 
@@ -1309,47 +1317,23 @@ impl NonlinearRoad {
     /// symmetry, the rows of `K` at the (at most three) unknowns that `T e_g`
     /// touches, combined and turned.
     fn turned_column(&self, k: &StationMatrix, g: usize) -> Vec<(usize, f64)> {
-        let (n_xi, nd, n_phi) = (self.mesh.grid.n_xi, self.mesh.n_dof(), self.mesh.grid.n_phi);
+        let (n_xi, nd) = (self.mesh.grid.n_xi, self.mesh.n_dof());
         let mut e = vec![0.0; self.q0.len()];
         e[g] = 1.0;
         self.unturn(&mut e);
-        let (j, p) = (g / nd, g % nd);
-        let node = (p >= 1 && p < 1 + 3 * n_phi).then(|| (p - 1) / 3);
-        let sources: Vec<usize> = match node {
-            Some(i) => (0..3).map(|c| j * nd + dof(i, c)).collect(),
-            None => vec![g],
-        };
         let mut y = vec![0.0; self.q0.len()];
-        let mut touched = Vec::new();
-        for src in sources.into_iter().filter(|s| e[*s] != 0.0) {
+        for (src, &a) in e.iter().enumerate().filter(|(_, a)| **a != 0.0) {
             let (js, ps) = (src / nd, src % nd);
             for (d, block) in k.blocks[js].iter().enumerate() {
                 let jj = (js as i64 + d as i64 - 2).rem_euclid(n_xi as i64) as usize;
-                let (lo, hi) = block.row_range(ps);
-                for c in lo..=hi {
-                    let row = jj * nd + c;
-                    y[row] += e[src] * block.get(ps, c);
-                    touched.push(row);
+                let (lo, row) = block.row(ps);
+                for (c, v) in row.iter().enumerate() {
+                    y[jj * nd + lo + c] += a * v;
                 }
             }
         }
         self.turn(&mut y);
-        touched.sort_unstable();
-        touched.dedup();
-        // A candidate node's turn mixes its three components: keep all three.
-        let mut rows: Vec<usize> = touched
-            .iter()
-            .flat_map(|&r| {
-                let (jr, pr) = (r / nd, r % nd);
-                match (pr >= 1 && pr < 1 + 3 * n_phi).then(|| (pr - 1) / 3) {
-                    Some(i) => (0..3).map(|c| jr * nd + dof(i, c)).collect::<Vec<_>>(),
-                    None => vec![r],
-                }
-            })
-            .collect();
-        rows.sort_unstable();
-        rows.dedup();
-        rows.into_iter()
+        (0..y.len())
             .filter(|r| !self.fixed[*r] && y[*r] != 0.0)
             .map(|r| (r, y[r]))
             .collect()
@@ -1388,7 +1372,7 @@ impl NonlinearRoad {
         drive: Drive,
     ) {
         let n = self.q0.len();
-        let active = f.target.as_ref().map_or(&f.active, |t| &t.active);
+        let active = f.solves_for();
         let (vb, v1) = self.prescribed(active, |kk| self.free_radius - self.x(&s.q, kk));
         let mut r0t = r0.to_vec();
         self.turn(&mut r0t);
@@ -1504,7 +1488,8 @@ impl NonlinearRoad {
     /// few steps before it, prepared to solve for the settled active set).
     ///
     /// A factorization is kept while it serves: where its last step cut the
-    /// residual by at least [`CHORD`], the next step reuses it with the new
+    /// residual by at least [`CHORD`], or [`CHORD_STEPS`] more steps at that rate
+    /// would reach the tolerance, the next step reuses it with the new
     /// residual (a chord step, which costs one evaluation of the internal forces
     /// and one back-substitution instead of a tangent and a factorization), for
     /// the new active set exactly where that differs from the factorized one in
@@ -1685,7 +1670,7 @@ impl NonlinearRoad {
     /// not reach [`RATE_TOLERANCE`] within [`RATE_ITERATIONS`].
     fn refined_solve(&self, f: &ReducedFactor, k: &StationMatrix, b: &[f64]) -> Option<Vec<f64>> {
         let n = self.q0.len();
-        let free = self.free(f.target.as_ref().map_or(&f.active, |t| &t.active));
+        let free = self.free(f.solves_for());
         let mask = |v: &mut [f64]| {
             for (x, f) in v.iter_mut().zip(&free) {
                 if !*f {
