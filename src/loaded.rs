@@ -11,7 +11,7 @@ use crate::spec::ModelSpec;
 use carcass_core::contact::{Contact, ContactSetup, Drive, RoadContact};
 use carcass_core::grid::memory::{sum, Loading};
 use carcass_core::grid::{Grid, Route};
-use carcass_core::nonlinear::contact::{NonlinearRoad, RoadSetup};
+use carcass_core::nonlinear::contact::{NonlinearRoad, RoadSetup, Warm};
 use carcass_core::progress::Progress;
 use carcass_core::tire::{Tire, Units};
 use carcass_core::CoreError;
@@ -87,12 +87,14 @@ impl Prepared {
         }
     }
 
-    /// A sweep of answers in `units`, each linear one warm-started from the one
-    /// before (the nonlinear ones start from the table's bracketing states).
+    /// A sweep of answers in `units`, each warm-started from the one before: a
+    /// linear one from its patch, a nonlinear one from its settled state and last
+    /// factorization ([`NonlinearRoad::solve_from`]).
     pub fn sweep(&self, units: Units) -> Sweep<'_> {
         Sweep {
             prepared: self,
             last: None,
+            warm: None,
             units,
         }
     }
@@ -103,6 +105,8 @@ pub struct Sweep<'a> {
     prepared: &'a Prepared,
     /// The linear model's last answer, its next one's starting patch.
     last: Option<Contact>,
+    /// What the nonlinear model's last answer left for the next.
+    warm: Option<Warm>,
     units: Units,
 }
 
@@ -117,7 +121,7 @@ impl Sweep<'_> {
                 report
             }
             Prepared::Nonlinear(road) => {
-                AxleReport::nonlinear(road, &road.solve(drive)?, self.units)
+                AxleReport::nonlinear(road, &road.solve_from(drive, &mut self.warm)?, self.units)
             }
         })
     }
@@ -140,7 +144,7 @@ impl Sweep<'_> {
                 (summary, full, figures)
             }
             Prepared::Nonlinear(road) => {
-                let s = road.solve(drive)?;
+                let s = road.solve_from(drive, &mut self.warm)?;
                 let summary = AxleReport::nonlinear(road, &s, units);
                 let full = summary
                     .clone()

@@ -65,10 +65,15 @@ fn checked(road: &NonlinearRoad, drive: Drive) -> LoadedState {
     );
     assert!((patch.contact_force - s.load).abs() <= 1e-12 * s.load);
     // The history says what each iteration cost: a request holds no factorization
-    // when it starts, so its first step factorizes; only its last record is the
-    // converged check, below the Newton tolerance.
+    // when it starts, so its first step factorizes, unless it asked for a settled
+    // state of the table, which is its own answer at once; only its last record is
+    // the converged check, below the Newton tolerance.
     let (first, last) = (s.history.first().unwrap(), s.history.last().unwrap());
-    assert_eq!(first.solve, StepSolve::Factorized, "{:?}", s.history);
+    if s.history.len() == 1 {
+        assert!(road.table_deflections().contains(&s.deflection));
+    } else {
+        assert_eq!(first.solve, StepSolve::Factorized, "{:?}", s.history);
+    }
     assert_eq!(last.solve, StepSolve::None, "{:?}", s.history);
     assert!(last.residual < Newton::DEFAULT.tolerance, "{:?}", s.history);
     let steps = &s.history[..s.history.len() - 1];
@@ -182,25 +187,33 @@ fn the_road_answer_is_the_tire_at_its_pressure_alone() {
 /// Newton last made is of a tangent a few steps before it.
 #[test]
 fn the_vertical_stiffness_is_the_slope_of_the_load_deflection_curve() {
-    let road = road(95.0, 1.2);
-    let (d, h) = (1.0, 1e-5);
+    stiffness_is_the_slope(&road(95.0, 1.2), 1.0);
+}
+
+/// The answer at deflection `d`, whose stiffness is asserted to be the central
+/// difference of the load over `d -+ 1e-5` in (a step that keeps the patch, also
+/// asserted) within 1e-4.
+fn stiffness_is_the_slope(road: &NonlinearRoad, d: f64) -> LoadedState {
+    let h = 1e-5;
     let (at, minus, plus) = (
-        checked(&road, Drive::Deflection(d)),
-        checked(&road, Drive::Deflection(d - h)),
-        checked(&road, Drive::Deflection(d + h)),
+        checked(road, Drive::Deflection(d)),
+        checked(road, Drive::Deflection(d - h)),
+        checked(road, Drive::Deflection(d + h)),
     );
     let patch = |s: &LoadedState| s.forces.iter().map(|f| *f > 0.0).collect::<Vec<bool>>();
     assert_eq!(patch(&minus), patch(&plus), "the step changed the patch");
+    assert!(minus.load < at.load && at.load < plus.load);
     let slope = (plus.load - minus.load) / (2.0 * h);
     eprintln!(
-        "stiffness {:.6} lbf/in, central difference {:.6} lbf/in",
-        at.stiffness, slope
+        "at {d} in: stiffness {:.6} lbf/in, central difference {slope:.6} lbf/in",
+        at.stiffness
     );
     assert!(
         (at.stiffness - slope).abs() < 1e-4 * at.stiffness,
         "stiffness {} against the slope {slope}",
         at.stiffness
     );
+    at
 }
 
 /// At an axisymmetric state the node fields taken in space on the whole grid
@@ -479,4 +492,81 @@ fn the_saddle_point_lu_settles_where_the_bordered_cholesky_does() {
             );
         }
     }
+}
+
+/// A settled state of the table asked for again is its own answer: no Newton step,
+/// and the rate kept with it is the slope of the load-deflection curve there (the
+/// central difference of two answers settled from elsewhere).
+#[test]
+fn a_state_of_the_table_is_its_own_answer() {
+    let road = road_on(Grid::new(21, 36, "grid").unwrap(), 95.0, 1.0);
+    let table = road.table_deflections();
+    let d = table[table.len() / 2];
+    assert!(0.0 < d && d < 1.0, "an inner state of {table:?}");
+    let at = stiffness_is_the_slope(&road, d);
+    assert_eq!(at.history.len(), 1, "{:?}", at.history);
+    assert_eq!(at.deflection, d);
+}
+
+/// A sweep whose answers each start from the one before (its settled state and last
+/// factorization, `NonlinearRoad::solve_from`) reaches the answers each started
+/// alone from the table reaches, to Newton's tolerance, on fewer factorizations.
+#[test]
+fn a_sweep_from_answer_to_answer_settles_where_each_alone_does() {
+    // On 21 x 36 a node entering the patch changes the tangent too much for the
+    // answer before's factorization to serve (the same count of factorizations
+    // either way); on this grid it spares some (10 of 13 measured).
+    let road = road(95.0, 2.0);
+    let drives: Vec<Drive> = (1..=9)
+        .map(|k| Drive::Deflection(0.1 * k as f64))
+        .chain([Drive::Load(1500.0), Drive::Load(1600.0)])
+        .collect();
+    let factorized = |s: &LoadedState| {
+        s.history
+            .iter()
+            .filter(|h| h.solve == StepSolve::Factorized)
+            .count()
+    };
+    let (mut warm, mut alone, mut swept, mut started_warm) = (None, 0, 0, 0);
+    for drive in drives {
+        let a = checked(&road, drive);
+        let b = road.solve_from(drive, &mut warm).expect("settles");
+        assert!(warm.is_some(), "an answer leaves its state");
+        assert!(b.residual < 1e-9 && b.equilibrium.error < 1e-8);
+        assert!(b.max_penetration <= 1e-9 * road.free_radius);
+        assert!(b.forces.iter().all(|f| *f >= 0.0));
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-8 * y.abs();
+        eprintln!(
+            "{drive:?}: swept against alone: load {:.1e}, stiffness {:.1e} relative; \
+             factorizations {} against {}",
+            (b.load - a.load).abs() / a.load,
+            (b.stiffness - a.stiffness).abs() / a.stiffness,
+            factorized(&b),
+            factorized(&a)
+        );
+        assert!(
+            close(b.load, a.load),
+            "{drive:?}: load {} against {}",
+            b.load,
+            a.load
+        );
+        assert!(close(b.deflection, a.deflection), "{drive:?}: deflection");
+        assert!(
+            close(b.stiffness, a.stiffness),
+            "{drive:?}: stiffness {} against {}",
+            b.stiffness,
+            a.stiffness
+        );
+        alone += factorized(&a);
+        swept += factorized(&b);
+        started_warm += usize::from(b.history[0].solve == StepSolve::Chord);
+    }
+    assert!(
+        started_warm > 0,
+        "no answer started on the one before's factorization"
+    );
+    assert!(
+        swept < alone,
+        "{swept} factorizations swept against {alone} alone"
+    );
 }

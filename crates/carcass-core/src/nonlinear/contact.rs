@@ -63,7 +63,11 @@
 //! `d/d delta` with its patch held, a step halved when Newton does not settle) and
 //! keeps every settled state with its rate. A request starts from the cubic Hermite
 //! interpolation of the two states that bracket its load or deflection, and settles
-//! in a few iterations where the patch changes little between them.
+//! in a few iterations where the patch changes little between them; a request for a
+//! state of the table is that state, with its rate, at once. In a sweep
+//! ([`NonlinearRoad::solve_from`]) the answer before is a settled state too, so it
+//! brackets beside the table's, and its last factorization is tried for the first
+//! step (kept only where that step lowers the residual).
 //!
 //! # Memory
 //! [`NonlinearRoad::build_within`] holds the road to a budget: at once to its bound
@@ -319,6 +323,35 @@ pub struct LoadedState {
     pub axle: Wrench,
     /// Largest |Green-Lagrange membrane strain| of the grid.
     pub max_strain: f64,
+}
+
+/// What a settled answer leaves for the next one of a sweep
+/// ([`NonlinearRoad::solve_from`]): its state with its rate, and its last
+/// factorization (of the reduced tangent, none where that was the saddle-point
+/// LU, which is made for one kind of drive) with the tangent it was made of.
+/// One factorization is held, as during an answer: the road's bound counts it.
+pub struct Warm {
+    state: State,
+    factor: Option<(Factor, StationMatrix)>,
+}
+
+impl std::fmt::Debug for Warm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Warm")
+            .field("deflection", &self.state.delta)
+            .field("load", &self.state.load)
+            .field("factorized", &self.factor.is_some())
+            .finish()
+    }
+}
+
+/// A settled state, the last factorization on the way to it with the tangent it
+/// was made of (none where the state started settled), and the tangent at the
+/// state for its rates (none where its rate came with it).
+struct Settled {
+    state: State,
+    factor: Option<(Factor, StationMatrix)>,
+    tangent: Option<StationMatrix>,
 }
 
 /// Everything besides the tire and the pressure that a [`NonlinearRoad`]
@@ -650,9 +683,12 @@ impl NonlinearRoad {
             // Tangent predictor from the last settled state; the first step starts
             // from the inflated state, the road just touching.
             let guess = last.predict(target);
-            match self.settle(Drive::Deflection(target), guess, &mut history) {
-                Ok((mut state, factor, k)) => {
-                    state.rate = Some(self.rate(factor, &k, Drive::Deflection(target))?);
+            let drive = Drive::Deflection(target);
+            // Each step starts without a factorization: the last step's, a
+            // quarter inch or more away, saved nothing measurable at 61 x 180.
+            match self.settle(drive, guess, &mut history, None) {
+                Ok(settled) => {
+                    let (state, _) = self.with_rate(settled, drive)?;
                     self.table.push(state);
                     step = (1.5 * step).min(full / 2.0);
                 }
@@ -767,6 +803,17 @@ impl NonlinearRoad {
     /// Solves the road contact for a load or a deflection inside the window,
     /// starting from the table's states that bracket it.
     pub fn solve(&self, drive: Drive) -> Result<LoadedState> {
+        self.solve_from(drive, &mut None)
+    }
+
+    /// As [`NonlinearRoad::solve`], continuing from `warm`, what the answer before
+    /// it in a sweep left ([`Warm`]): that answer's settled state brackets the drive
+    /// beside the table's states where it is nearer, and its last factorization
+    /// serves the first Newton steps (through a border where the patch changed
+    /// little). `warm` is left holding this answer's, or nothing where it failed.
+    /// The answer is the same to Newton's tolerance whichever state it started
+    /// from.
+    pub fn solve_from(&self, drive: Drive, warm: &mut Option<Warm>) -> Result<LoadedState> {
         let (field, value, key): (&str, f64, fn(&State) -> f64) = match drive {
             Drive::Load(f) => ("load", f, |s| s.load),
             Drive::Deflection(d) => ("deflection", d, |s| s.delta),
@@ -788,18 +835,41 @@ impl NonlinearRoad {
                 ),
             ));
         }
-        let b = self
-            .table
+        let previous = warm.take();
+        let (before, factor) = match previous {
+            Some(w) => (Some(w.state), w.factor),
+            None => (None, None),
+        };
+        // The settled states by increasing drive: the table's, and the answer
+        // before this one where it falls between two of them.
+        let mut states: Vec<&State> = self.table.iter().collect();
+        if let Some(w) = &before {
+            let at = states.partition_point(|s| key(s) < key(w));
+            if states.get(at).is_none_or(|s| key(s) != key(w)) {
+                states.insert(at, w);
+            }
+        }
+        let b = states
             .iter()
             .position(|s| key(s) >= value)
-            .unwrap_or(self.table.len() - 1)
+            .unwrap_or(states.len() - 1)
             .max(1);
-        let (sa, sb) = (&self.table[b - 1], &self.table[b]);
+        let (sa, sb) = (states[b - 1], states[b]);
         let t = ((value - key(sa)) / (key(sb) - key(sa))).clamp(0.0, 1.0);
-        let guess = State::between(sa, sb, sa.delta + t * (sb.delta - sa.delta));
+        // A settled state asked for again starts as itself, with its rate.
+        let guess = if value == key(sb) {
+            sb.clone()
+        } else if value == key(sa) {
+            sa.clone()
+        } else {
+            State::between(sa, sb, sa.delta + t * (sb.delta - sa.delta))
+        };
+        drop(before);
         let mut history = Vec::new();
-        let (state, factor, k) = self.settle(drive, guess, &mut history)?;
-        self.answer(drive, &state, factor, &k, history)
+        let settled = self.settle(drive, guess, &mut history, factor)?;
+        let (answer, state, factor) = self.answer(drive, settled, history)?;
+        *warm = Some(Warm { state, factor });
+        Ok(answer)
     }
 
     /// External forces (pressure on the deformed surface, spin on the deformed
@@ -1502,7 +1572,8 @@ impl NonlinearRoad {
         drive: Drive,
         start: State,
         history: &mut Vec<NewtonStep>,
-    ) -> Result<(State, Factor, StationMatrix)> {
+        factor: Option<(Factor, StationMatrix)>,
+    ) -> Result<Settled> {
         let m = self.candidates.len();
         let n = self.q0.len();
         let level = match drive {
@@ -1521,15 +1592,19 @@ impl NonlinearRoad {
                 .sum::<f64>()
                 .sqrt()
         };
-        // The factorization in use, the tangent it was made of, and its active set.
-        let mut current: Option<(Factor, StationMatrix)> = None;
-        let mut active: Vec<bool> = vec![false; m];
+        // The factorization in use (a warm start's, or none yet), the tangent it
+        // was made of, and the active set of the last step: a settled start's own.
+        let mut current: Option<(Factor, StationMatrix)> = factor;
+        let mut active: Vec<bool> = match s.rate {
+            Some(_) => s.lambda.iter().map(|l| *l > 0.0).collect(),
+            None => vec![false; m],
+        };
         let mut rel = f64::NAN;
         let mut previous = f64::INFINITY;
-        for it in 1..=MAX_ITERATIONS {
-            // The tangent only where no factorization is at hand yet; later, the
-            // residual decides whether a new one is needed.
-            let (r0, ext, fresh, _) = self.forces(&s.q, current.is_none());
+        // The residual without the road, with the tangent on request, and the
+        // relative residual with it.
+        let residual = |s: &State, tangent: bool| {
+            let (r0, ext, fresh, _) = self.forces(&s.q, tangent);
             let mut r = r0.clone();
             for kk in 0..m {
                 for c in 0..3 {
@@ -1537,7 +1612,31 @@ impl NonlinearRoad {
                 }
             }
             let scale = free_norm(&ext).max(f64::MIN_POSITIVE);
-            rel = free_norm(&r) / scale;
+            (r0, fresh, free_norm(&r) / scale)
+        };
+        // A warm start's factorization, made for another state, is tried blind on
+        // the first step; where that step does not lower the residual it is not
+        // taken (its record's step factor is 0), and Newton factorizes at the
+        // start: a step on a poor tangent can reach a state where the tangent is
+        // not positive definite.
+        let mut blind = current.as_ref().map(|_| (s.clone(), active.clone()));
+        for it in 1..=MAX_ITERATIONS {
+            // The tangent only where no factorization is at hand yet; later, the
+            // residual decides whether a new one is needed.
+            let (mut r0, mut fresh, now) = residual(&s, current.is_none());
+            rel = now;
+            if let Some((start, start_active)) = blind.take_if(|_| it == 2) {
+                // Not lowered, or not a number.
+                if rel >= previous || !rel.is_finite() {
+                    if let Some(h) = history.last_mut() {
+                        h.step = 0.0;
+                    }
+                    (s, active) = (start, start_active);
+                    drop(current.take());
+                    previous = f64::INFINITY;
+                    (r0, fresh, rel) = residual(&s, true);
+                }
+            }
             if !rel.is_finite() {
                 break;
             }
@@ -1550,7 +1649,9 @@ impl NonlinearRoad {
                 .or(current.as_ref().map(|(_, k)| k))
                 .map_or(1.0, |k| self.weight(k));
             let next: Vec<bool> = (0..m).map(|kk| s.lambda[kk] - c * gaps[kk] > 0.0).collect();
-            let settled = current.is_some()
+            // A state is settled with its rate at hand, or a factorization to
+            // solve for it.
+            let settled = (current.is_some() || s.rate.is_some())
                 && rel < self.newton.tolerance
                 && next == active
                 && (0..m).all(|kk| {
@@ -1569,6 +1670,9 @@ impl NonlinearRoad {
                     Factor::Reduced(f) => self.retarget(f, k, &next),
                     Factor::SaddlePoint { active, .. } => *active == next,
                 });
+            if !chord {
+                blind = None;
+            }
             history.push(NewtonStep {
                 level,
                 iteration: it,
@@ -1581,11 +1685,19 @@ impl NonlinearRoad {
                 },
             });
             if settled {
-                let (factor, _) = current.expect("settled after a step");
-                let (_, _, k, _) = self.forces(&s.q, true);
-                return Ok((s, factor, k.expect("tangent asked")));
+                let tangent = match s.rate {
+                    Some(_) => None,
+                    None => self.forces(&s.q, true).2,
+                };
+                return Ok(Settled {
+                    state: s,
+                    factor: current,
+                    tangent,
+                });
             }
             previous = rel;
+            // The state moves: a rate it started with is no longer its own.
+            s.rate = None;
             if !chord {
                 let k = match fresh {
                     Some(k) => k,
@@ -1624,7 +1736,8 @@ impl NonlinearRoad {
                         }
                         active = inner;
                     }
-                    if !s.delta.is_finite() {
+                    // A blind step goes back where it is not finite (above).
+                    if !s.delta.is_finite() && blind.is_none() {
                         break;
                     }
                     continue;
@@ -1733,51 +1846,79 @@ impl NonlinearRoad {
     /// refactorized where they do not converge), the saddle point refactorized.
     /// `factor` is dropped before any new factorization, so that two are never
     /// held at once.
-    fn rate(&self, factor: Factor, k: &StationMatrix, drive: Drive) -> Result<Rate> {
+    fn rate(
+        &self,
+        factor: Factor,
+        factored: StationMatrix,
+        k: StationMatrix,
+        drive: Drive,
+    ) -> Result<(Rate, Option<(Factor, StationMatrix)>)> {
         let (m, n) = (self.candidates.len(), self.q0.len());
         let active = factor.active().to_vec();
-        let (q, lambda) = match factor {
-            Factor::Reduced(f) => {
-                // d dq' = z1 - v1 with the prescribed normals moving by -1.
-                let (_, v1) = self.prescribed(&active, |_| 0.0);
-                let b = self.turned_product(k, &v1);
-                let refined = self.refined_solve(&f, k, &b);
-                drop(f);
-                let z1 = match refined {
-                    Some(z) => z,
-                    None => match self.factor(k, &active, drive)? {
-                        Factor::Reduced(fresh) => {
-                            let mut cols = vec![b];
-                            self.reduced_solve(&fresh, &mut cols);
-                            cols.pop().expect("one column")
-                        }
-                        // A factorization of `k` itself, where its Cholesky failed.
-                        Factor::SaddlePoint { lu, symbolic, .. } => {
-                            return self.saddle_rate(&lu, &symbolic, drive)
-                        }
-                    },
-                };
-                let mut slope: Vec<f64> = (0..n).map(|g| z1[g] - v1[g]).collect();
-                let c1 = self.turned_product(k, &slope);
-                self.unturn(&mut slope);
-                let lambda = (0..m)
-                    .map(|kk| {
-                        if active[kk] {
-                            -c1[self.index(kk, 0)]
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect();
-                (slope, lambda)
-            }
+        let f = match factor {
+            Factor::Reduced(f) => f,
             Factor::SaddlePoint { lu, .. } => {
                 drop(lu);
-                let (lu, symbolic) = self.saddle_lu(k, &active, drive)?;
-                return self.saddle_rate(&lu, &symbolic, drive);
+                let (lu, symbolic) = self.saddle_lu(&k, &active, drive)?;
+                return Ok((self.saddle_rate(&lu, &symbolic, drive)?, None));
             }
         };
-        Self::checked_rate(q, lambda)
+        // d dq' = z1 - v1 with the prescribed normals moving by -1.
+        let (_, v1) = self.prescribed(&active, |_| 0.0);
+        let b = self.turned_product(&k, &v1);
+        let (z1, kept) = match self.refined_solve(&f, &k, &b) {
+            Some(z) => (z, Some((f, factored))),
+            None => {
+                drop((f, factored));
+                match self.factor(&k, &active, drive)? {
+                    Factor::Reduced(fresh) => {
+                        let mut cols = vec![b];
+                        self.reduced_solve(&fresh, &mut cols);
+                        (cols.pop().expect("one column"), Some((fresh, k.clone())))
+                    }
+                    // A factorization of `k` itself, where its Cholesky failed.
+                    Factor::SaddlePoint { lu, symbolic, .. } => {
+                        return Ok((self.saddle_rate(&lu, &symbolic, drive)?, None))
+                    }
+                }
+            }
+        };
+        let mut slope: Vec<f64> = (0..n).map(|g| z1[g] - v1[g]).collect();
+        let c1 = self.turned_product(&k, &slope);
+        self.unturn(&mut slope);
+        let lambda = (0..m)
+            .map(|kk| {
+                if active[kk] {
+                    -c1[self.index(kk, 0)]
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let rate = Self::checked_rate(slope, lambda)?;
+        Ok((rate, kept.map(|(f, t)| (Factor::Reduced(f), t))))
+    }
+
+    /// The settled state with its rate (its own where it started settled), and
+    /// the factorization to keep for a next state near it.
+    fn with_rate(
+        &self,
+        settled: Settled,
+        drive: Drive,
+    ) -> Result<(State, Option<(Factor, StationMatrix)>)> {
+        let Settled {
+            mut state,
+            factor,
+            tangent,
+        } = settled;
+        if state.rate.is_some() {
+            return Ok((state, factor));
+        }
+        let (factor, factored) = factor.expect("settled on a factorization, or with its rate");
+        let k = tangent.expect("the tangent of a state settled without its rate");
+        let (rate, kept) = self.rate(factor, factored, k, drive)?;
+        state.rate = Some(rate);
+        Ok((state, kept))
     }
 
     /// The rates from an LU of the saddle-point system at the settled state's
@@ -1813,16 +1954,18 @@ impl NonlinearRoad {
     }
 
     /// The settled state as an answer, with its stiffness and checks.
+    /// With the state and its rate, and the factorization to keep.
+    #[allow(clippy::type_complexity)]
     fn answer(
         &self,
         drive: Drive,
-        s: &State,
-        factor: Factor,
-        k: &StationMatrix,
+        settled: Settled,
         history: Vec<NewtonStep>,
-    ) -> Result<LoadedState> {
+    ) -> Result<(LoadedState, State, Option<(Factor, StationMatrix)>)> {
         let (m, n) = (self.candidates.len(), self.q0.len());
-        let stiffness = self.rate(factor, k, drive)?.load;
+        let (state, kept) = self.with_rate(settled, drive)?;
+        let s = &state;
+        let stiffness = s.rate.as_ref().expect("with its rate").load;
         let (r0, ext, _, max_strain) = self.forces(&s.q, false);
         let mut applied = ext;
         for kk in 0..m {
@@ -1879,7 +2022,7 @@ impl NonlinearRoad {
                 max_penetration = max_penetration.max(x - road);
             }
         }
-        Ok(LoadedState {
+        let answer = LoadedState {
             load: s.lambda.iter().sum(),
             deflection: s.delta,
             loaded_radius: road,
@@ -1896,7 +2039,8 @@ impl NonlinearRoad {
             max_penetration,
             axle,
             max_strain,
-        })
+        };
+        Ok((answer, state, kept))
     }
 
     /// The contact patch of answer `s`, on the deformed contact points, with the
