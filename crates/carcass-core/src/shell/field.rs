@@ -123,18 +123,28 @@ const MAX_GROUP: usize = 36;
 /// Most strains of one corner.
 const MAX_STRAINS: usize = 6;
 
-/// The kinematic vectors of a location as a dense map from the unknowns they are
-/// made of: `kin = L x`, with `x` the location's distinct (station offset, unknown)
-/// pairs. The same at every station.
+/// The kinematic vectors of a location as a map from the unknowns they are made
+/// of: `kin = L x`, with `x` the location's distinct (station offset, unknown) pairs.
+/// The same at every station.
 struct Columns {
     /// (station offset, per-station unknown), increasing.
     unknowns: Vec<(i64, usize)>,
     /// `L` row-major, `3 nk` rows by `unknowns.len()` columns.
     l: Vec<f64>,
-    /// `L^T` row-major.
-    lt: Vec<f64>,
+    /// The nonzeros of `L` (`3 nk` rows), column by column: (row, value), rows
+    /// increasing; column `c` is `entries[starts[c]..starts[c + 1]]`.
+    entries: Vec<(usize, f64)>,
+    starts: Vec<usize>,
     /// Where `L^T H L` goes.
     scatter: Scatter,
+}
+
+impl Columns {
+    /// The nonzeros of column `c` of `L`.
+    #[inline]
+    fn column(&self, c: usize) -> &[(usize, f64)] {
+        &self.entries[self.starts[c]..self.starts[c + 1]]
+    }
 }
 
 /// Where a symmetric local matrix over some unknowns (station offsets -1..=1) goes
@@ -241,15 +251,23 @@ fn columns(scheme: &Scheme, l: usize, probe: &Band<f64>) -> Columns {
         let col = unknowns.binary_search(&key).expect("listed");
         lmat[row * u + col] += v;
     }
-    let rows = 3 * nk;
-    let lt = (0..u * rows)
-        .map(|k| lmat[(k % rows) * u + k / rows])
-        .collect();
+    let mut sparse = Vec::new();
+    let mut starts = vec![0];
+    for col in 0..u {
+        for row in 0..3 * nk {
+            let v = lmat[row * u + col];
+            if v != 0.0 {
+                sparse.push((row, v));
+            }
+        }
+        starts.push(sparse.len());
+    }
     let scatter = Scatter::new(&unknowns, |_, _| true, probe);
     Columns {
         unknowns,
         l: lmat,
-        lt,
+        entries: sparse,
+        starts,
         scatter,
     }
 }
@@ -732,6 +750,7 @@ fn location_part(
     let n_loc = scheme.locations.len();
     let mut internal = vec![0.0; (range.len() + 2) * nd];
     let mut delta = [Vector3::zeros(); MAX_KINEMATICS];
+    let mut work = Geometric::new();
     for (k, j) in range.enumerate() {
         for l in 0..n_loc {
             let idx = j * n_loc + l;
@@ -751,54 +770,61 @@ fn location_part(
             }
             if let Some(t) = tangent.as_mut() {
                 let nk = deltas_into(scheme, l, j, q, n_xi, nd, &mut delta);
-                let sv = scheme.locations[l].strains(&delta[..nk]);
-                add_geometric(cols, &sv, sig, k + 1, t);
+                work.h.fill(0.0);
+                scheme.locations[l].add_weighted_hessian(&delta[..nk], sig, &mut work.h);
+                work.add(cols, 3 * nk, k + 1, t);
             }
         }
     }
     (internal, tangent)
 }
 
-/// Adds `L^T (sum_s sigma_s H_s) L` of a location with columns `cols` at window
-/// station `r`.
-fn add_geometric(
-    cols: &Columns,
-    sv: &StrainValues,
-    sigma: [f64; 2],
-    r: usize,
-    window: &mut [[Band<f64>; 5]],
-) {
-    let u = cols.unknowns.len();
-    let nk3 = cols.lt.len() / u;
-    // h = sum_s sigma_s H_s on the location's components (row-major, nk3 x nk3).
-    let mut h = [0.0f64; 144];
-    for a in 0..nk3 {
-        for b in 0..nk3 {
-            let mut v = sigma[0] * sv.hess[0][a * 12 + b];
-            if sv.count > 1 {
-                v += sigma[1] * sv.hess[1][a * 12 + b];
+/// The geometric tangent of one location, `L^T (sum_s sigma_s H_s) L`, with room
+/// for its products (made once a sweep: nothing of it needs clearing between
+/// locations but `h`).
+struct Geometric {
+    /// `sum_s sigma_s H_s` in the location's kinematic components (12 a row, as
+    /// [`StrainValues::hess`]).
+    h: [f64; 144],
+    /// `(H L)^T`: row `c` is `H` times column `c` of `L`.
+    hl: [[f64; 12]; MAX_COLUMNS],
+    /// The upper triangle of `L^T H L`, row-major.
+    kl: [f64; MAX_COLUMNS * MAX_COLUMNS],
+}
+
+impl Geometric {
+    fn new() -> Self {
+        Self {
+            h: [0.0; 144],
+            hl: [[0.0; 12]; MAX_COLUMNS],
+            kl: [0.0; MAX_COLUMNS * MAX_COLUMNS],
+        }
+    }
+
+    /// Adds `L^T h L` of a location with columns `cols` and `nk3` kinematic
+    /// components at window station `r`, from the nonzeros of `L` alone (`h` is
+    /// symmetric, so a column of `H L` is a sum of rows of `h`).
+    fn add(&mut self, cols: &Columns, nk3: usize, r: usize, window: &mut [[Band<f64>; 5]]) {
+        let u = cols.unknowns.len();
+        for (c, out) in self.hl[..u].iter_mut().enumerate() {
+            let out = &mut out[..nk3];
+            out.fill(0.0);
+            for &(row, v) in cols.column(c) {
+                let hr = &self.h[row * 12..row * 12 + nk3];
+                for (o, x) in out.iter_mut().zip(hr) {
+                    *o += v * x;
+                }
             }
-            h[a * nk3 + b] = v;
         }
-    }
-    // (H L)^T (u x nk3), then the upper triangle of L^T H L (u x u), each entry a
-    // dot product of two contiguous rows.
-    let mut hlt = [0.0f64; MAX_COLUMNS * 12];
-    for (q, out) in hlt.chunks_exact_mut(nk3).take(u).enumerate() {
-        let lq = &cols.lt[q * nk3..(q + 1) * nk3];
-        for (o, ha) in out.iter_mut().zip(h.chunks_exact(nk3)) {
-            *o = ha.iter().zip(lq).map(|(x, y)| x * y).sum();
+        for p in 0..u {
+            let lp = cols.column(p);
+            for q in p..u {
+                let hq = &self.hl[q];
+                self.kl[p * u + q] = lp.iter().map(|&(row, v)| v * hq[row]).sum();
+            }
         }
+        cols.scatter.add(window, r, &self.kl[..u * u]);
     }
-    let mut kl = [0.0f64; MAX_COLUMNS * MAX_COLUMNS];
-    for p in 0..u {
-        let lp = &cols.lt[p * nk3..(p + 1) * nk3];
-        for q in p..u {
-            let hq = &hlt[q * nk3..(q + 1) * nk3];
-            kl[p * u + q] = lp.iter().zip(hq).map(|(x, y)| x * y).sum();
-        }
-    }
-    cols.scatter.add(window, r, &kl[..u * u]);
 }
 
 /// Pressure forces on the field `q` per unit pressure (the volume scaling

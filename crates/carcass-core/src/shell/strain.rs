@@ -357,7 +357,7 @@ impl Location {
     /// Strains and their derivatives at kinematic vectors `kin = reference + delta`.
     pub fn strains(&self, delta: &[Vector3<f64>]) -> StrainValues {
         let mut hess = [[0.0; 144]; 2];
-        let first = self.eval(delta, Some(&mut hess));
+        let first = self.eval(delta, Hessians::Each(&mut hess));
         StrainValues {
             count: first.count,
             values: first.values,
@@ -368,12 +368,23 @@ impl Location {
 
     /// Strains and their gradients, without the Hessians.
     pub fn first(&self, delta: &[Vector3<f64>]) -> StrainFirst {
-        self.eval(delta, None)
+        self.eval(delta, Hessians::None)
     }
 
-    /// Strains and gradients, and the Hessians into `hess` when given.
-    fn eval(&self, delta: &[Vector3<f64>], mut hess: Option<&mut [[f64; 144]; 2]>) -> StrainFirst {
-        let want = hess.is_some();
+    /// Adds `sum_s sigma_s d2E_s/dkin2` (flattened as [`StrainValues::hess`]) into
+    /// `out`: what the geometric tangent needs, without a Hessian of each strain.
+    pub fn add_weighted_hessian(
+        &self,
+        delta: &[Vector3<f64>],
+        sigma: [f64; 2],
+        out: &mut [f64; 144],
+    ) {
+        self.eval(delta, Hessians::Weighted(out, sigma));
+    }
+
+    /// Strains and gradients, and the Hessians into `hess` as it asks.
+    fn eval(&self, delta: &[Vector3<f64>], mut hess: Hessians) -> StrainFirst {
+        let want = !matches!(hess, Hessians::None);
         let mut out = StrainFirst {
             count: self.strain_count(),
             values: [0.0; 2],
@@ -392,9 +403,9 @@ impl Location {
                 let (a, d) = (&refs[0], &delta[0]);
                 out.values[0] = (a.dot(d) + 0.5 * d.dot(d)) / self.scale;
                 set3(&mut out.grad[0], 0, &(kin[0] / self.scale));
-                if let Some(h) = hess.as_deref_mut() {
+                if let Some((h, w)) = hess.of(0) {
                     for c in 0..3 {
-                        h[0][c * 12 + c] = 1.0 / self.scale;
+                        h[c * 12 + c] += w / self.scale;
                     }
                 }
             }
@@ -406,10 +417,10 @@ impl Location {
                 out.values[0] = (a0.dot(db) + da.dot(b0) + da.dot(db) + a0.dot(b0)) / s;
                 set3(&mut out.grad[0], 0, &(bc / s));
                 set3(&mut out.grad[0], 1, &(ac / s));
-                if let Some(h) = hess.as_deref_mut() {
+                if let Some((h, w)) = hess.of(0) {
                     for c in 0..3 {
-                        h[0][c * 12 + (3 + c)] = 1.0 / s;
-                        h[0][(3 + c) * 12 + c] = 1.0 / s;
+                        h[c * 12 + (3 + c)] += w / s;
+                        h[(3 + c) * 12 + c] += w / s;
                     }
                 }
                 // K_12 (doubled, engineering twist) = 2 (N . X_sxi - n . x_sxi) / s,
@@ -419,12 +430,7 @@ impl Location {
                 let f = -2.0 / s;
                 out.values[1] = f * (nd.value - nd0);
                 // Kinematic order here: (a_c, b_c, x_sxi) = (tau-slot, c-slot, v).
-                nd.add_into(
-                    &mut out.grad[1],
-                    hess.as_deref_mut().map(|h| &mut h[1]),
-                    f,
-                    [1, 0, 2],
-                );
+                nd.add_into(&mut out.grad[1], hess.of(1), f, [1, 0, 2]);
             }
             Kind::Node | Kind::FreeBead => {
                 // K_22 = (N . X_xixi - n . x_xixi) / r^2 and, at a Node, K_11 = N . X_ss - n . x_ss,
@@ -438,21 +444,36 @@ impl Location {
                 let nd0 = NormalDot::value_of(&refs[1], &refs[0], &refs[ik22]);
                 let f = -1.0 / self.scale;
                 out.values[s22] = f * (nd.value - nd0);
-                nd.add_into(
-                    &mut out.grad[s22],
-                    hess.as_deref_mut().map(|h| &mut h[s22]),
-                    f,
-                    [1, 0, ik22],
-                );
+                nd.add_into(&mut out.grad[s22], hess.of(s22), f, [1, 0, ik22]);
                 if self.kind == Kind::Node {
                     let nd = NormalDot::new(&kin[1], &kin[0], &kin[2], want);
                     let nd0 = NormalDot::value_of(&refs[1], &refs[0], &refs[2]);
                     out.values[0] = -(nd.value - nd0);
-                    nd.add_into(&mut out.grad[0], hess.map(|h| &mut h[0]), -1.0, [1, 0, 2]);
+                    nd.add_into(&mut out.grad[0], hess.of(0), -1.0, [1, 0, 2]);
                 }
             }
         }
         out
+    }
+}
+
+/// Where [`Location::eval`] puts the strains' Hessians.
+enum Hessians<'a> {
+    None,
+    /// Each strain's into its own.
+    Each(&'a mut [[f64; 144]; 2]),
+    /// Their sum weighted by `sigma` into one.
+    Weighted(&'a mut [f64; 144], [f64; 2]),
+}
+
+impl Hessians<'_> {
+    /// Where strain `s`'s Hessian goes, with the weight it is added with.
+    fn of(&mut self, s: usize) -> Option<(&mut [f64; 144], f64)> {
+        match self {
+            Hessians::None => None,
+            Hessians::Each(h) => Some((&mut h[s], 1.0)),
+            Hessians::Weighted(h, sigma) => Some((&mut **h, sigma[s])),
+        }
     }
 }
 
@@ -522,12 +543,13 @@ impl NormalDot {
         }
     }
 
-    /// Adds `f` times this function's derivatives into a strain's flattened gradient
-    /// and Hessian, with (c, tau, v) at kinematic slots `slots`.
+    /// Adds `f` times this function's gradient into a strain's flattened gradient and,
+    /// when `hess` is given with a weight `w`, `w f` times its Hessian into it, with
+    /// (c, tau, v) at kinematic slots `slots`.
     fn add_into(
         &self,
         grad: &mut [f64; 12],
-        hess: Option<&mut [f64; 144]>,
+        hess: Option<(&mut [f64; 144], f64)>,
         f: f64,
         slots: [usize; 3],
     ) {
@@ -536,9 +558,10 @@ impl NormalDot {
                 grad[3 * sa + r] += f * self.grad[a][r];
             }
         }
-        let Some(hess) = hess else {
+        let Some((hess, w)) = hess else {
             return;
         };
+        let f = f * w;
         for (a, &sa) in slots.iter().enumerate() {
             for (b, &sb) in slots.iter().enumerate() {
                 for r in 0..3 {
