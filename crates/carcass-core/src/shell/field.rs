@@ -122,6 +122,8 @@ const MAX_COLUMNS: usize = 16;
 const MAX_GROUP: usize = 36;
 /// Most strains of one corner.
 const MAX_STRAINS: usize = 6;
+/// Most distinct strains of one node's corners (four corners).
+const MAX_GROUP_STRAINS: usize = 4 * MAX_STRAINS;
 
 /// The kinematic vectors of a location as a map from the unknowns they are made
 /// of: `kin = L x`, with `x` the location's distinct (station offset, unknown) pairs.
@@ -272,27 +274,52 @@ fn columns(scheme: &Scheme, l: usize, probe: &Band<f64>) -> Columns {
     }
 }
 
-/// One corner over the unknowns of its node's corners.
+/// One corner of a node: what its energy and stresses need.
 struct CornerPlan {
-    /// The corner's unknowns, as positions among its group's (increasing).
-    unknowns: Vec<usize>,
-    /// For each of its strains, each column of the strain's location as a position
-    /// in `unknowns`.
-    columns: Vec<Vec<usize>>,
     /// `w (ABD + ABD^T) / 2`, row-major: the energy's Hessian in the corner's strains
     /// (`ABD` is symmetric to the laminate's check; this is its symmetric part exactly).
     stiffness: Vec<f64>,
 }
 
-/// The corners of one node: their elastic tangent is summed over the unknowns they
-/// touch and then scattered once.
+/// A strain of a node's corners (a location's strain at a station shift), once
+/// however many of the corners hold it.
+struct GroupStrain {
+    location: usize,
+    strain: usize,
+    shift: i64,
+    /// Each column of the strain's location as a position among the group's unknowns.
+    columns: Vec<usize>,
+    /// The strains `A` this one (`B`) shares a corner with, and `C_AB`, the sum of
+    /// the `stiffness` entries of the corners that hold both.
+    coupled: Vec<(usize, f64)>,
+    /// One past the last unknown of the group that any strain coupled with this one
+    /// touches: where its row of `C G` ends.
+    end: usize,
+}
+
+/// The corners of one node: their elastic tangent `sum_corners G^T stiffness G` is
+/// one product `G^T C G` over their distinct strains (a node's four corners hold 14
+/// strains, not 24), summed over the unknowns they touch and then scattered once.
 struct Group {
     first: usize,
     /// (station offset, per-station unknown), increasing.
     unknowns: Vec<(i64, usize)>,
     corners: Vec<CornerPlan>,
+    strains: Vec<GroupStrain>,
+    /// For each unknown of the group, the strains whose rows touch it, as (strain,
+    /// column): unknown `p`'s are `touching[touching_starts[p]..touching_starts[p + 1]]`.
+    touching: Vec<(usize, usize)>,
+    touching_starts: Vec<usize>,
     /// Where their tangent goes.
     scatter: Scatter,
+}
+
+impl Group {
+    /// The strains touching unknown `p`, with the column of `p` in each.
+    #[inline]
+    fn touching(&self, p: usize) -> &[(usize, usize)] {
+        &self.touching[self.touching_starts[p]..self.touching_starts[p + 1]]
+    }
 }
 
 /// What an evaluation needs that is the same at every station: the structure of
@@ -324,53 +351,95 @@ impl Plan {
                 corners.iter().flat_map(corner_unknowns).collect(),
                 MAX_GROUP,
             );
-            let plans = corners
-                .iter()
-                .map(|c| {
-                    let own = corner_unknowns(c);
-                    let position = |key: (i64, usize)| own.binary_search(&key).expect("listed");
-                    let m = c.strains.len();
-                    assert!(m <= MAX_STRAINS);
-                    CornerPlan {
-                        unknowns: own
+            let ng = unknowns.len();
+            let position = |key: (i64, usize)| unknowns.binary_search(&key).expect("listed");
+            let mut strains: Vec<GroupStrain> = Vec::new();
+            let mut plans = Vec::new();
+            // The unknowns each corner touches, one bit each.
+            let mut touched: Vec<u64> = Vec::new();
+            for c in corners {
+                let m = c.strains.len();
+                assert!(m <= MAX_STRAINS);
+                let stiffness: Vec<f64> = (0..m * m)
+                    .map(|k| {
+                        let (a, b) = (k / m, k % m);
+                        c.weight * 0.5 * (c.abd[a * m + b] + c.abd[b * m + a])
+                    })
+                    .collect();
+                let ids: Vec<usize> = c
+                    .strains
+                    .iter()
+                    .map(|s| {
+                        let key = (s.location, s.strain, s.shift);
+                        strains
                             .iter()
-                            .map(|key| unknowns.binary_search(key).expect("listed"))
-                            .collect(),
-                        columns: c
-                            .strains
-                            .iter()
-                            .map(|s| {
-                                columns[s.location]
-                                    .unknowns
-                                    .iter()
-                                    .map(|&(o, d)| position((o + s.shift, d)))
-                                    .collect()
+                            .position(|g| (g.location, g.strain, g.shift) == key)
+                            .unwrap_or_else(|| {
+                                strains.push(GroupStrain {
+                                    location: s.location,
+                                    strain: s.strain,
+                                    shift: s.shift,
+                                    columns: columns[s.location]
+                                        .unknowns
+                                        .iter()
+                                        .map(|&(o, d)| position((o + s.shift, d)))
+                                        .collect(),
+                                    coupled: Vec::new(),
+                                    end: 0,
+                                });
+                                strains.len() - 1
                             })
-                            .collect(),
-                        stiffness: (0..m * m)
-                            .map(|k| {
-                                let (a, b) = (k / m, k % m);
-                                c.weight * 0.5 * (c.abd[a * m + b] + c.abd[b * m + a])
-                            })
-                            .collect(),
+                    })
+                    .collect();
+                for (b, &ib) in ids.iter().enumerate() {
+                    for (a, &ia) in ids.iter().enumerate() {
+                        let v = stiffness[a * m + b];
+                        let list = &mut strains[ib].coupled;
+                        match list.iter_mut().find(|e| e.0 == ia) {
+                            Some(e) => e.1 += v,
+                            None => list.push((ia, v)),
+                        }
                     }
-                })
-                .collect();
-            let plans: Vec<CornerPlan> = plans;
+                }
+                touched.push(
+                    ids.iter()
+                        .flat_map(|&i| &strains[i].columns)
+                        .fold(0, |bits, &p| bits | 1 << p),
+                );
+                plans.push(CornerPlan { stiffness });
+            }
+            assert!(strains.len() <= MAX_GROUP_STRAINS && ng <= 64);
+            for a in 0..strains.len() {
+                strains[a].end = strains
+                    .iter()
+                    .filter(|b| b.coupled.iter().any(|e| e.0 == a))
+                    .flat_map(|b| b.columns.iter().map(|&p| p + 1))
+                    .max()
+                    .expect("coupled with itself");
+            }
+            let mut touching = Vec::new();
+            let mut touching_starts = vec![0];
+            for p in 0..ng {
+                for (a, g) in strains.iter().enumerate() {
+                    if let Some(i) = g.columns.iter().position(|&c| c == p) {
+                        touching.push((a, i));
+                    }
+                }
+                touching_starts.push(touching.len());
+            }
             // Two unknowns are coupled where one corner touches both.
             let scatter = Scatter::new(
                 &unknowns,
-                |p, q| {
-                    plans
-                        .iter()
-                        .any(|c| c.unknowns.contains(&p) && c.unknowns.contains(&q))
-                },
+                |p, q| touched.iter().any(|t| t >> p & t >> q & 1 == 1),
                 &probe,
             );
             groups.push(Group {
                 first: start,
                 unknowns,
                 corners: plans,
+                strains,
+                touching,
+                touching_starts,
                 scatter,
             });
             start += corners.len();
@@ -662,23 +731,16 @@ fn corner_part(
     let mut sigma = vec![0.0; (len + 1) * 2 * n_loc];
     let mut tangent = want_tangent.then(|| window_blocks(len + 2, nd));
     let mut kn = [0.0f64; MAX_GROUP * MAX_GROUP];
-    let mut g = [[0.0f64; MAX_GROUP]; MAX_STRAINS];
-    let mut y = [[0.0f64; MAX_GROUP]; MAX_STRAINS];
+    let mut y = [[0.0f64; MAX_GROUP]; MAX_GROUP_STRAINS];
     for (k, j) in range.enumerate() {
         for group in &plan.groups {
-            let ng = group.unknowns.len();
-            if want_tangent {
-                kn[..ng * ng].fill(0.0);
-            }
             for (ci, cp) in group.corners.iter().enumerate() {
                 let corner = &scheme.corners[group.first + ci];
                 let m = corner.strains.len();
                 let mut e = [0.0f64; MAX_STRAINS];
-                let mut at = [0usize; MAX_STRAINS];
                 for (a, s) in corner.strains.iter().enumerate() {
                     let jj = (j as i64 + s.shift).rem_euclid(n_xi as i64) as usize;
-                    at[a] = jj * n_loc + s.location;
-                    e[a] = strained[at[a]].values[s.strain];
+                    e[a] = strained[jj * n_loc + s.location].values[s.strain];
                 }
                 let c = &cp.stiffness;
                 for (a, s) in corner.strains.iter().enumerate() {
@@ -687,44 +749,38 @@ fn corner_part(
                     let r = (k as i64 + 1 + s.shift) as usize;
                     sigma[(r * n_loc + s.location) * 2 + s.strain] += ce;
                 }
-                if !want_tangent {
-                    continue;
-                }
-                // The corner's strain rows over its own unknowns, y = C G, and the
-                // upper triangle of G^T y into the group's.
-                let nc = cp.unknowns.len();
-                for (a, s) in corner.strains.iter().enumerate() {
-                    let row = &strained[at[a]].rows[s.strain];
-                    let ga = &mut g[a][..nc];
-                    ga.fill(0.0);
-                    for (&p, &v) in cp.columns[a].iter().zip(row) {
-                        ga[p] = v;
-                    }
-                }
-                for (a, ya) in y[..m].iter_mut().enumerate() {
-                    for (q, yq) in ya[..nc].iter_mut().enumerate() {
-                        *yq = (0..m).map(|b| c[a * m + b] * g[b][q]).sum();
-                    }
-                }
-                for (p, &gp) in cp.unknowns.iter().enumerate() {
-                    let mut row = [0.0f64; MAX_GROUP];
-                    for (ga, ya) in g[..m].iter().zip(&y[..m]) {
-                        let x = ga[p];
-                        if x != 0.0 {
-                            for (r, yq) in row[p..nc].iter_mut().zip(&ya[p..nc]) {
-                                *r += x * yq;
-                            }
-                        }
-                    }
-                    let kr = &mut kn[gp * ng..(gp + 1) * ng];
-                    for (&gq, r) in cp.unknowns[p..].iter().zip(&row[p..nc]) {
-                        kr[gq] += r;
+            }
+            let Some(t) = tangent.as_mut() else {
+                continue;
+            };
+            // Each strain's row over the group's unknowns (`G`), `y = C G` from the
+            // rows' nonzeros, and the upper triangle of `G^T y`, a row of it at a
+            // time from the strains touching that unknown.
+            let ng = group.unknowns.len();
+            let mut rows: [&[f64]; MAX_GROUP_STRAINS] = [&[]; MAX_GROUP_STRAINS];
+            for (a, g) in group.strains.iter().enumerate() {
+                let jj = (j as i64 + g.shift).rem_euclid(n_xi as i64) as usize;
+                rows[a] = &strained[jj * n_loc + g.location].rows[g.strain][..g.columns.len()];
+                y[a][..ng].fill(0.0);
+            }
+            for (g, row) in group.strains.iter().zip(rows) {
+                for (&p, &v) in g.columns.iter().zip(row) {
+                    for &(a, c) in &g.coupled {
+                        y[a][p] += c * v;
                     }
                 }
             }
-            if let Some(t) = tangent.as_mut() {
-                group.scatter.add(t, k + 1, &kn[..ng * ng]);
+            kn[..ng * ng].fill(0.0);
+            for (p, kr) in kn.chunks_exact_mut(ng).take(ng).enumerate() {
+                for &(a, i) in group.touching(p) {
+                    let x = rows[a][i];
+                    let end = group.strains[a].end;
+                    for (r, ya) in kr[p..end].iter_mut().zip(&y[a][p..end]) {
+                        *r += x * ya;
+                    }
+                }
             }
+            group.scatter.add(t, k + 1, &kn[..ng * ng]);
         }
     }
     CornerPart {
