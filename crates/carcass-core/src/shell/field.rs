@@ -169,7 +169,9 @@ impl Scatter {
         probe: &Band<f64>,
     ) -> Self {
         let n = unknowns.len();
-        let mut all: Vec<(usize, usize, usize, usize)> = Vec::new();
+        // Binned by (station, band): each storage position comes once, so the order
+        // within a run is free.
+        let mut bins: [Vec<(usize, usize)>; 15] = Default::default();
         for (p, &(op, dp)) in unknowns.iter().enumerate() {
             for (q, &(oq, dq)) in unknowns.iter().enumerate().skip(p) {
                 if !coupled(p, q) {
@@ -177,24 +179,21 @@ impl Scatter {
                 }
                 let src = p * n + q;
                 let (sp, sq) = ((op + 1) as usize, (oq + 1) as usize);
-                all.push((sp, (oq - op + 2) as usize, probe.position(dp, dq), src));
+                bins[sp * 5 + (oq - op + 2) as usize].push((src, probe.position(dp, dq)));
                 if q != p {
-                    all.push((sq, (op - oq + 2) as usize, probe.position(dq, dp), src));
+                    bins[sq * 5 + (op - oq + 2) as usize].push((src, probe.position(dq, dp)));
                 }
             }
         }
-        all.sort_unstable();
         let mut runs: Vec<(usize, usize, Range<usize>)> = Vec::new();
-        for (k, &(st, band, _, _)) in all.iter().enumerate() {
-            match runs.last_mut() {
-                Some(r) if (r.0, r.1) == (st, band) => r.2.end = k + 1,
-                _ => runs.push((st, band, k..k + 1)),
+        let mut entries = Vec::with_capacity(bins.iter().map(Vec::len).sum());
+        for (k, bin) in bins.iter().enumerate() {
+            if !bin.is_empty() {
+                runs.push((k / 5, k % 5, entries.len()..entries.len() + bin.len()));
+                entries.extend_from_slice(bin);
             }
         }
-        Self {
-            runs,
-            entries: all.iter().map(|&(_, _, pos, src)| (src, pos)).collect(),
-        }
+        Self { runs, entries }
     }
 
     /// Adds the symmetric matrix whose upper triangle is `k` at window station `r`.
