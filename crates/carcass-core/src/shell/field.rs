@@ -884,8 +884,13 @@ impl Geometric {
 
 /// Pressure forces on the field `q` per unit pressure (the volume scaling
 /// included), and on request `-df/dq` per unit pressure.
+///
+/// A vertex of a cell is a node at the cell's station or the next: its map from
+/// the node's unknowns to the cell's frame, `turn(o) B_node`, and its undeformed
+/// position there are made once per node and offset, not once per cell.
 pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option<StationMatrix>) {
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
+    let n_phi = mesh.grid.n_phi;
     let scale = volume_scale(mesh);
     let h = mesh.circ.dxi;
     let rot = |o: usize| {
@@ -893,22 +898,24 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
         Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
     };
     let turns = [rot(0), rot(1)];
+    // [offset][node]: the vertex map, its transpose and the undeformed position.
+    let maps: [Vec<Matrix3<f64>>; 2] = turns.map(|t| mesh.frames.iter().map(|b| t * b).collect());
+    let maps_t: [Vec<Matrix3<f64>>; 2] =
+        std::array::from_fn(|o| maps[o].iter().map(|m| m.transpose()).collect());
+    let origins: [Vec<Vector3<f64>>; 2] =
+        turns.map(|t| (0..n_phi).map(|i| t * reference_position(mesh, i)).collect());
     let mut f = vec![0.0; n_xi * nd];
     let mut tangent = want_tangent.then(|| StationMatrix::zeros(n_xi, nd));
     for j in 0..n_xi {
-        for m in 0..mesh.grid.n_phi - 1 {
+        for m in 0..n_phi - 1 {
             let verts = [(m, 0usize), (m + 1, 0), (m + 1, 1), (m, 1)];
-            let maps: [Matrix3<f64>; 4] = verts.map(|(node, o)| turns[o] * mesh.frames[node]);
-            let x: [Vector3<f64>; 4] = std::array::from_fn(|k| {
-                let (node, o) = verts[k];
-                let jj = (j + o) % n_xi;
-                let b = jj * nd + dof(node, 0);
-                turns[o] * reference_position(mesh, node)
-                    + maps[k] * Vector3::new(q[b], q[b + 1], q[b + 2])
+            let x: [Vector3<f64>; 4] = verts.map(|(node, o)| {
+                let b = (j + o) % n_xi * nd + dof(node, 0);
+                origins[o][node] + maps[o][node] * Vector3::new(q[b], q[b + 1], q[b + 2])
             });
             let cf = cell_forces(&x);
             for (k, &(node, o)) in verts.iter().enumerate() {
-                let g = maps[k].transpose() * cf[k] * scale;
+                let g = maps_t[o][node] * cf[k] * scale;
                 let jj = (j + o) % n_xi;
                 for c in 0..3 {
                     f[jj * nd + dof(node, c)] += g[c];
@@ -919,18 +926,17 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
                 for (k, &(nk, ok)) in verts.iter().enumerate() {
                     let jk = (j + ok) % n_xi;
                     for (l, &(nl, ol)) in verts.iter().enumerate() {
-                        let b = maps[k].transpose() * jac[k][l] * maps[l] * -scale;
+                        let b = maps_t[ok][nk] * jac[k][l] * maps[ol][nl] * -scale;
+                        // The block's three rows, each three contiguous entries of
+                        // the band's storage.
+                        let band = &mut t.blocks[jk][ol + 2 - ok];
+                        let at = band.position(dof(nk, 0), dof(nl, 0));
+                        let stride = band.row_stride();
+                        let data = band.storage_mut();
                         for r in 0..3 {
-                            for c in 0..3 {
-                                if b[(r, c)] != 0.0 {
-                                    t.add(
-                                        jk,
-                                        ol as i64 - ok as i64,
-                                        dof(nk, r),
-                                        dof(nl, c),
-                                        b[(r, c)],
-                                    );
-                                }
+                            let row = &mut data[at + r * (stride - 1)..][..3];
+                            for (x, c) in row.iter_mut().zip(0..3) {
+                                *x += b[(r, c)];
                             }
                         }
                     }

@@ -64,6 +64,12 @@ impl<T: Copy + Default + AddAssign + Mul<Output = T>> Band<T> {
         self.idx(i, j)
     }
 
+    /// How far `(i + 1, j + 1)` sits past `(i, j)` in [`Band::storage_mut`] (and
+    /// `(i + 1, j)` one less).
+    pub fn row_stride(&self) -> usize {
+        2 * self.kb + 1
+    }
+
     /// The stored entries, row by row (module doc): for adding at positions found
     /// once by [`Band::position`].
     pub fn storage_mut(&mut self) -> &mut [T] {
