@@ -169,9 +169,9 @@ impl Scatter {
         probe: &Band<f64>,
     ) -> Self {
         let n = unknowns.len();
-        // Binned by (station, band): each storage position comes once, so the order
-        // within a run is free.
-        let mut bins: [Vec<(usize, usize)>; 15] = Default::default();
+        // Binned by (station, band), `5 station + band`: each storage position comes
+        // once, so the order within a run is free.
+        let mut all: Vec<(usize, usize, usize)> = Vec::with_capacity(n * n);
         for (p, &(op, dp)) in unknowns.iter().enumerate() {
             for (q, &(oq, dq)) in unknowns.iter().enumerate().skip(p) {
                 if !coupled(p, q) {
@@ -179,19 +179,27 @@ impl Scatter {
                 }
                 let src = p * n + q;
                 let (sp, sq) = ((op + 1) as usize, (oq + 1) as usize);
-                bins[sp * 5 + (oq - op + 2) as usize].push((src, probe.position(dp, dq)));
+                all.push((sp * 5 + (oq - op + 2) as usize, src, probe.position(dp, dq)));
                 if q != p {
-                    bins[sq * 5 + (op - oq + 2) as usize].push((src, probe.position(dq, dp)));
+                    all.push((sq * 5 + (op - oq + 2) as usize, src, probe.position(dq, dp)));
                 }
             }
         }
-        let mut runs: Vec<(usize, usize, Range<usize>)> = Vec::new();
-        let mut entries = Vec::with_capacity(bins.iter().map(Vec::len).sum());
-        for (k, bin) in bins.iter().enumerate() {
-            if !bin.is_empty() {
-                runs.push((k / 5, k % 5, entries.len()..entries.len() + bin.len()));
-                entries.extend_from_slice(bin);
-            }
+        let mut starts = [0usize; 16];
+        for &(bin, _, _) in &all {
+            starts[bin + 1] += 1;
+        }
+        for k in 0..15 {
+            starts[k + 1] += starts[k];
+        }
+        let runs = (0..15)
+            .filter(|&k| starts[k + 1] > starts[k])
+            .map(|k| (k / 5, k % 5, starts[k]..starts[k + 1]))
+            .collect();
+        let mut entries = vec![(0, 0); all.len()];
+        for (bin, src, pos) in all {
+            entries[starts[bin]] = (src, pos);
+            starts[bin] += 1;
         }
         Self { runs, entries }
     }
@@ -769,8 +777,9 @@ fn corner_part(
                     }
                 }
             }
-            kn[..ng * ng].fill(0.0);
             for (p, kr) in kn.chunks_exact_mut(ng).take(ng).enumerate() {
+                // The upper triangle alone is scattered.
+                kr[p..].fill(0.0);
                 for &(a, i) in group.touching(p) {
                     let x = rows[a][i];
                     let end = group.strains[a].end;
