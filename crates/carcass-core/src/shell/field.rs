@@ -529,9 +529,10 @@ pub fn evaluate(mesh: &Mesh, q: &[f64], want_tangent: bool) -> FieldEvaluation {
 ///
 /// Three sweeps over the stations, each split the same way: every location's
 /// strains and their rows `dE/dq` (turned into the location's columns); the corners
-/// (energy, stresses, elastic tangent `w G^T ABD G` of each node's corners over the
-/// unknowns they touch); the internal forces `sum sigma dE/dq` and the geometric
-/// tangent `L^T (sum sigma H) L` of each location. A part writes the rows of its
+/// (energy, stresses, and the elastic tangent of each node's corners, `G^T C G`
+/// over their distinct strains and the unknowns they touch, `C` the corners'
+/// `w ABD` summed); the internal forces `sum sigma dE/dq` and the geometric tangent
+/// `L^T (sum sigma H) L` of each location, from the nonzeros of `L`. A part writes the rows of its
 /// stations and of the station on either side (the next part's first, the previous
 /// part's last), kept apart and added in when the parts are joined.
 pub fn evaluate_split(mesh: &Mesh, q: &[f64], want_tangent: bool, parts: usize) -> FieldEvaluation {
@@ -911,8 +912,11 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
     let maps: [Vec<Matrix3<f64>>; 2] = turns.map(|t| mesh.frames.iter().map(|b| t * b).collect());
     let maps_t: [Vec<Matrix3<f64>>; 2] =
         std::array::from_fn(|o| maps[o].iter().map(|m| m.transpose()).collect());
-    let origins: [Vec<Vector3<f64>>; 2] =
-        turns.map(|t| (0..n_phi).map(|i| t * reference_position(mesh, i)).collect());
+    let origins: [Vec<Vector3<f64>>; 2] = turns.map(|t| {
+        (0..n_phi)
+            .map(|i| t * reference_position(mesh, i))
+            .collect()
+    });
     let mut f = vec![0.0; n_xi * nd];
     let mut tangent = want_tangent.then(|| StationMatrix::zeros(n_xi, nd));
     for j in 0..n_xi {
