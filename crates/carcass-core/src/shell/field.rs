@@ -845,8 +845,9 @@ fn location_part(
 }
 
 /// The geometric tangent of one location, `L^T (sum_s sigma_s H_s) L`, with room
-/// for its products (made once a sweep: nothing of it needs clearing between
-/// locations but `h`).
+/// for its products, made once a sweep: the caller clears `h` for each location,
+/// each row of `hl` is cleared as it is formed and `kl`'s upper triangle is
+/// written over.
 struct Geometric {
     /// `sum_s sigma_s H_s` in the location's kinematic components (12 a row, as
     /// [`StrainValues::hess`]).
