@@ -350,6 +350,8 @@ impl std::fmt::Debug for Warm {
 /// state for its rates (none where its rate came with it).
 struct Settled {
     state: State,
+    /// The evaluation that found it settled.
+    at: Forces,
     factor: Option<(Factor, StationMatrix)>,
     tangent: Option<StationMatrix>,
 }
@@ -657,7 +659,7 @@ impl NonlinearRoad {
             lambda: vec![0.0; m],
             rate: None,
         };
-        let (_, _, k, _) = road.forces(&start.q, true);
+        let k = road.forces(&start.q, true).tangent;
         let pattern = road.pattern(k.as_ref().expect("tangent asked"))?;
         road.symbolic_llt = Some(ordering::symbolic_cholesky(
             pattern.symbolic.as_ref(),
@@ -688,7 +690,7 @@ impl NonlinearRoad {
             // quarter inch or more away, saved nothing measurable at 61 x 180.
             match self.settle(drive, guess, &mut history, None) {
                 Ok(settled) => {
-                    let (state, _) = self.with_rate(settled, drive)?;
+                    let (state, _, _) = self.with_rate(settled, drive)?;
                     self.table.push(state);
                     step = (1.5 * step).min(full / 2.0);
                 }
@@ -879,14 +881,17 @@ impl NonlinearRoad {
         let ev = field::evaluate(&self.mesh, q, want_tangent);
         let mut ext = self.edges.clone();
         let mut tangent = ev.tangent;
+        let mut pressure = None;
         if self.loads.pressure != 0.0 {
-            let (fp, kp) = field::pressure(&self.mesh, q, want_tangent);
-            for (e, f) in ext.iter_mut().zip(&fp) {
-                *e += self.loads.pressure * f;
+            let (mut fp, kp) = field::pressure(&self.mesh, q, want_tangent);
+            for (e, f) in ext.iter_mut().zip(fp.iter_mut()) {
+                *f *= self.loads.pressure;
+                *e += *f;
             }
             if let (Some(t), Some(kp)) = (tangent.as_mut(), kp) {
                 add_scaled(t, self.loads.pressure, &kp);
             }
+            pressure = Some(fp);
         }
         if let Some(spin) = &self.loads.spin {
             let (fs, ks) = field::spin(&self.mesh, q, spin);
@@ -897,8 +902,13 @@ impl NonlinearRoad {
                 add_scaled(t, 1.0, &ks);
             }
         }
-        let r = ev.internal.iter().zip(&ext).map(|(g, f)| g - f).collect();
-        (r, ext, tangent, ev.max_membrane_strain)
+        Forces {
+            residual: ev.internal.iter().zip(&ext).map(|(g, f)| g - f).collect(),
+            external: ext,
+            pressure,
+            tangent,
+            max_strain: ev.max_membrane_strain,
+        }
     }
 
     /// Full-grid index of a candidate's node unknown `c`.
@@ -1604,15 +1614,16 @@ impl NonlinearRoad {
         // The residual without the road, with the tangent on request, and the
         // relative residual with it.
         let residual = |s: &State, tangent: bool| {
-            let (r0, ext, fresh, _) = self.forces(&s.q, tangent);
-            let mut r = r0.clone();
+            let mut forces = self.forces(&s.q, tangent);
+            let mut r = forces.residual.clone();
             for kk in 0..m {
                 for c in 0..3 {
                     r[self.index(kk, c)] += s.lambda[kk] * self.rows[kk][c];
                 }
             }
-            let scale = free_norm(&ext).max(f64::MIN_POSITIVE);
-            (r0, fresh, free_norm(&r) / scale)
+            let scale = free_norm(&forces.external).max(f64::MIN_POSITIVE);
+            let fresh = forces.tangent.take();
+            (forces, fresh, free_norm(&r) / scale)
         };
         // A warm start's factorization, made for another state, is tried blind on
         // the first step; where that step does not lower the residual it is not
@@ -1623,7 +1634,7 @@ impl NonlinearRoad {
         for it in 1..=MAX_ITERATIONS {
             // The tangent only where no factorization is at hand yet; later, the
             // residual decides whether a new one is needed.
-            let (mut r0, mut fresh, now) = residual(&s, current.is_none());
+            let (mut at, mut fresh, now) = residual(&s, current.is_none());
             rel = now;
             if let Some((start, start_active)) = blind.take_if(|_| it == 2) {
                 // Not lowered, or not a number.
@@ -1634,7 +1645,7 @@ impl NonlinearRoad {
                     (s, active) = (start, start_active);
                     drop(current.take());
                     previous = f64::INFINITY;
-                    (r0, fresh, rel) = residual(&s, true);
+                    (at, fresh, rel) = residual(&s, true);
                 }
             }
             if !rel.is_finite() {
@@ -1687,10 +1698,11 @@ impl NonlinearRoad {
             if settled {
                 let tangent = match s.rate {
                     Some(_) => None,
-                    None => self.forces(&s.q, true).2,
+                    None => self.forces(&s.q, true).tangent,
                 };
                 return Ok(Settled {
                     state: s,
+                    at,
                     factor: current,
                     tangent,
                 });
@@ -1701,7 +1713,7 @@ impl NonlinearRoad {
             if !chord {
                 let k = match fresh {
                     Some(k) => k,
-                    None => self.forces(&s.q, true).2.expect("tangent asked"),
+                    None => self.forces(&s.q, true).tangent.expect("tangent asked"),
                 };
                 // The old factorization goes first: two at once would double the
                 // peak memory of a solve.
@@ -1721,7 +1733,7 @@ impl NonlinearRoad {
                     let from = s.clone();
                     for _ in 0..MAX_INNER {
                         s = from.clone();
-                        self.reduced_step(f, k, &mut s, &r0, drive);
+                        self.reduced_step(f, k, &mut s, &at.residual, drive);
                         if !s.delta.is_finite() {
                             break;
                         }
@@ -1747,7 +1759,7 @@ impl NonlinearRoad {
             let mut rhs = faer::Mat::<f64>::zeros(n + m + 1, 1);
             for g in 0..n {
                 if !self.fixed[g] {
-                    rhs[(g, 0)] = -r0[g];
+                    rhs[(g, 0)] = -at.residual[g];
                 }
             }
             for kk in 0..m {
@@ -1899,26 +1911,29 @@ impl NonlinearRoad {
         Ok((rate, kept.map(|(f, t)| (Factor::Reduced(f), t))))
     }
 
-    /// The settled state with its rate (its own where it started settled), and
-    /// the factorization to keep for a next state near it.
+    /// The settled state with its rate (its own where it started settled), the
+    /// evaluation that found it settled, and the factorization to keep for a next
+    /// state near it.
+    #[allow(clippy::type_complexity)]
     fn with_rate(
         &self,
         settled: Settled,
         drive: Drive,
-    ) -> Result<(State, Option<(Factor, StationMatrix)>)> {
+    ) -> Result<(State, Forces, Option<(Factor, StationMatrix)>)> {
         let Settled {
             mut state,
+            at,
             factor,
             tangent,
         } = settled;
         if state.rate.is_some() {
-            return Ok((state, factor));
+            return Ok((state, at, factor));
         }
         let (factor, factored) = factor.expect("settled on a factorization, or with its rate");
         let k = tangent.expect("the tangent of a state settled without its rate");
         let (rate, kept) = self.rate(factor, factored, k, drive)?;
         state.rate = Some(rate);
-        Ok((state, kept))
+        Ok((state, at, kept))
     }
 
     /// The rates from an LU of the saddle-point system at the settled state's
@@ -1963,11 +1978,16 @@ impl NonlinearRoad {
         history: Vec<NewtonStep>,
     ) -> Result<(LoadedState, State, Option<(Factor, StationMatrix)>)> {
         let (m, n) = (self.candidates.len(), self.q0.len());
-        let (state, kept) = self.with_rate(settled, drive)?;
+        let (state, at, kept) = self.with_rate(settled, drive)?;
         let s = &state;
         let stiffness = s.rate.as_ref().expect("with its rate").load;
-        let (r0, ext, _, max_strain) = self.forces(&s.q, false);
-        let mut applied = ext;
+        let Forces {
+            residual: r0,
+            external: mut applied,
+            pressure,
+            max_strain,
+            ..
+        } = at;
         for kk in 0..m {
             for c in 0..3 {
                 applied[self.index(kk, c)] -= s.lambda[kk] * self.rows[kk][c];
@@ -1991,13 +2011,9 @@ impl NonlinearRoad {
         }
         let residual = (num / den.max(f64::MIN_POSITIVE)).sqrt();
         let equilibrium = statics::equilibrium(&self.mesh, &s.q, &applied, &reactions);
-        let on_tire = if self.loads.pressure != 0.0 {
-            let (fp, _) = field::pressure(&self.mesh, &s.q, false);
-            let fp: Vec<f64> = fp.iter().map(|x| self.loads.pressure * x).collect();
+        let on_tire = pressure.map_or_else(Wrench::default, |fp| {
             statics::wrench(&self.mesh, &s.q, &fp, &|_| true)
-        } else {
-            Wrench::default()
-        };
+        });
         let (sb, eb) = (&equilibrium.start_bead, &equilibrium.end_bead);
         let axle = Wrench {
             force: [0, 1, 2].map(|c| -(sb.force[c] + eb.force[c] + on_tire.force[c])),
@@ -2072,9 +2088,19 @@ impl NonlinearRoad {
     }
 }
 
-/// Residual, external forces, tangent (when asked) and largest membrane strain of a
-/// state.
-type Forces = (Vec<f64>, Vec<f64>, Option<StationMatrix>, f64);
+/// What one evaluation of a state gives.
+struct Forces {
+    /// `dW/dq - f`, without the road.
+    residual: Vec<f64>,
+    /// `f`: the pressure on the deformed surface, the spin, the dead rings.
+    external: Vec<f64>,
+    /// The pressure's share of `external` (none without a pressure).
+    pressure: Option<Vec<f64>>,
+    /// The tangent, when asked for.
+    tangent: Option<StationMatrix>,
+    /// Largest |Green-Lagrange membrane strain|.
+    max_strain: f64,
+}
 
 /// `dst += a src`, band by band (both on the same stations and bands).
 fn add_scaled(dst: &mut StationMatrix, a: f64, src: &StationMatrix) {
