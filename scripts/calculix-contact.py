@@ -828,13 +828,18 @@ def table():
                 mean.append(row)
             rows.append(("S8R mean of the two", mesh, 0.5 * (c1 + c2), mean, None))
     axisymmetric = stored["inflation"]["axisymmetric_crown_growth"]
-    print("| model | mesh | crown growth [in] | " + " | ".join(f"load, area, mean pressure at {d:.3f} in" for d in targets) + " | equations | CPU, wall [s] |")
-    print("|---|---|---|" + "---|" * len(targets) + "---|---|")
+    print("| model | mesh | crown growth [in] | " + " | ".join(f"load, area, mean pressure at {d:.3f} in" for d in targets) + " | equations | CPU, wall [s] | load average |")
+    print("|---|---|---|" + "---|" * len(targets) + "---|---|---|")
     for name, mesh, crown, answers, r in rows:
         cells = [f"{a['load']:.1f} lbf, {a['patch_area']:.2f} in^2, {a['mean_pressure']:.1f} psi" for a in answers]
         timing = f"{r.get('cpu_seconds', float('nan')):.0f}, {r['seconds']:.0f}" if r else ""
         eq = str(r["mesh"].get("equations", "")) if r else ""
-        print(f"| {name} | {mesh} | {crown:.5f} ({100 * (crown / axisymmetric - 1):+.2f}%) | " + " | ".join(cells) + f" | {eq} | {timing} |")
+        load = " to ".join(f"{x:.1f}" for x in r["load_average"]) if r and "load_average" in r else ""
+        print(
+            f"| {name} | {mesh} | {crown:.5f} ({100 * (crown / axisymmetric - 1):+.2f}%) | "
+            + " | ".join(cells)
+            + f" | {eq} | {timing} | {load} |"
+        )
 
 
 def main():
