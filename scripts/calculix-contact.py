@@ -178,8 +178,9 @@ class Deck:
     """A structured quadratic mesh of the wall: indices (i along the meridian,
     k around, l through the wall: the node levels `LEVELS` of the kind below), nodes
     where at most one index is odd. The kinds write their wall (`wall`), where its
-    outer face is (`outer_point`) and how it is held on the cut planes (`supports`);
-    the road, the contact and the steps are common."""
+    outer face is (`outer_point`) and how it is held on the cut planes (`supports` in
+    the model, `step_supports` in the steps after `first_steps`); the road, the
+    contact and the steps are common."""
 
     LEVELS = [0.0]
     TREAD_FACE = "S2"
