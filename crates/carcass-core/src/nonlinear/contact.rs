@@ -346,13 +346,14 @@ impl std::fmt::Debug for Warm {
 }
 
 /// A settled state, the last factorization on the way to it with the tangent it
-/// was made of (none where the state started settled), and the tangent at the
-/// state for its rates (none where its rate came with it).
+/// was made of where it is kept for a next answer (none where the state started
+/// settled), and the tangent at the state for its rates (none where its rate came
+/// with it).
 struct Settled {
     state: State,
     /// The evaluation that found it settled.
     at: Forces,
-    factor: Option<(Factor, StationMatrix)>,
+    factor: Option<(Factor, Option<StationMatrix>)>,
     tangent: Option<StationMatrix>,
 }
 
@@ -688,7 +689,7 @@ impl NonlinearRoad {
             let drive = Drive::Deflection(target);
             // Each step starts without a factorization: the last step's, a
             // quarter inch or more away, saved nothing measurable at 61 x 180.
-            match self.settle(drive, guess, &mut history, None) {
+            match self.settle(drive, guess, &mut history, None, false) {
                 Ok(settled) => {
                     let (state, _, _) = self.with_rate(settled, drive)?;
                     self.table.push(state);
@@ -805,7 +806,7 @@ impl NonlinearRoad {
     /// Solves the road contact for a load or a deflection inside the window,
     /// starting from the table's states that bracket it.
     pub fn solve(&self, drive: Drive) -> Result<LoadedState> {
-        self.solve_from(drive, &mut None)
+        Ok(self.solve_with(drive, None, false)?.0)
     }
 
     /// As [`NonlinearRoad::solve`], continuing from `warm`, what the answer before
@@ -816,6 +817,20 @@ impl NonlinearRoad {
     /// The answer is the same to Newton's tolerance whichever state it started
     /// from.
     pub fn solve_from(&self, drive: Drive, warm: &mut Option<Warm>) -> Result<LoadedState> {
+        let (answer, next) = self.solve_with(drive, warm.take(), true)?;
+        *warm = Some(next);
+        Ok(answer)
+    }
+
+    /// The answer from `warm`, and what it leaves for the next one, whose
+    /// factorization is kept where `keep` says (it keeps the tangent it was made of
+    /// beside the settled state's).
+    fn solve_with(
+        &self,
+        drive: Drive,
+        warm: Option<Warm>,
+        keep: bool,
+    ) -> Result<(LoadedState, Warm)> {
         let (field, value, key): (&str, f64, fn(&State) -> f64) = match drive {
             Drive::Load(f) => ("load", f, |s| s.load),
             Drive::Deflection(d) => ("deflection", d, |s| s.delta),
@@ -837,8 +852,7 @@ impl NonlinearRoad {
                 ),
             ));
         }
-        let previous = warm.take();
-        let (before, factor) = match previous {
+        let (before, factor) = match warm {
             Some(w) => (Some(w.state), w.factor),
             None => (None, None),
         };
@@ -868,10 +882,9 @@ impl NonlinearRoad {
         };
         drop(before);
         let mut history = Vec::new();
-        let settled = self.settle(drive, guess, &mut history, factor)?;
+        let settled = self.settle(drive, guess, &mut history, factor, keep)?;
         let (answer, state, factor) = self.answer(drive, settled, history)?;
-        *warm = Some(Warm { state, factor });
-        Ok(answer)
+        Ok((answer, Warm { state, factor }))
     }
 
     /// External forces (pressure on the deformed surface, spin on the deformed
@@ -1583,6 +1596,7 @@ impl NonlinearRoad {
         start: State,
         history: &mut Vec<NewtonStep>,
         factor: Option<(Factor, StationMatrix)>,
+        keep: bool,
     ) -> Result<Settled> {
         let m = self.candidates.len();
         let n = self.q0.len();
@@ -1696,6 +1710,10 @@ impl NonlinearRoad {
                 },
             });
             if settled {
+                // The factorization's own tangent stays only where the
+                // factorization is kept for a next answer: beside the settled
+                // state's it is a second tangent's memory.
+                let current = current.map(|(f, k)| (f, keep.then_some(k)));
                 let tangent = match s.rate {
                     Some(_) => None,
                     None => self.forces(&s.q, true).tangent,
@@ -1857,11 +1875,12 @@ impl NonlinearRoad {
     /// solved on `k` itself by conjugate gradients preconditioned with it (and
     /// refactorized where they do not converge), the saddle point refactorized.
     /// `factor` is dropped before any new factorization, so that two are never
-    /// held at once.
+    /// held at once. Returned with its tangent (`factored`, or `k` for a new one)
+    /// where `factored` says it is kept.
     fn rate(
         &self,
         factor: Factor,
-        factored: StationMatrix,
+        factored: Option<StationMatrix>,
         k: StationMatrix,
         drive: Drive,
     ) -> Result<(Rate, Option<(Factor, StationMatrix)>)> {
@@ -1878,15 +1897,17 @@ impl NonlinearRoad {
         // d dq' = z1 - v1 with the prescribed normals moving by -1.
         let (_, v1) = self.prescribed(&active, |_| 0.0);
         let b = self.turned_product(&k, &v1);
+        let keep = factored.is_some();
         let (z1, kept) = match self.refined_solve(&f, &k, &b) {
-            Some(z) => (z, Some((f, factored))),
+            Some(z) => (z, factored.map(|t| (f, t))),
             None => {
                 drop((f, factored));
                 match self.factor(&k, &active, drive)? {
                     Factor::Reduced(fresh) => {
                         let mut cols = vec![b];
                         self.reduced_solve(&fresh, &mut cols);
-                        (cols.pop().expect("one column"), Some((fresh, k.clone())))
+                        let z = cols.pop().expect("one column");
+                        (z, keep.then(|| (fresh, k.clone())))
                     }
                     // A factorization of `k` itself, where its Cholesky failed.
                     Factor::SaddlePoint { lu, symbolic, .. } => {
@@ -1927,7 +1948,7 @@ impl NonlinearRoad {
             tangent,
         } = settled;
         if state.rate.is_some() {
-            return Ok((state, at, factor));
+            return Ok((state, at, factor.and_then(|(f, t)| t.map(|t| (f, t)))));
         }
         let (factor, factored) = factor.expect("settled on a factorization, or with its rate");
         let k = tangent.expect("the tangent of a state settled without its rate");
