@@ -13,10 +13,15 @@
 #   3100 lbf, no load asked twice in the whole test), so that each one runs the
 #   contact solve and the report; the p50 target (10 ms) is on the second. Last,
 #   the solved requests over one connection: their latency without a queue.
+# - nonlinear (only when asked for, MODE=nonlinear): the nonlinear model's axle
+#   force at 61 x 180, 95 psi. The first request queues the job that builds the
+#   nonlinear road (202); the script waits for it and times it, then drives loads
+#   that differ every time over one connection (the p50 target, 150 ms, is there).
 # Exits non-zero when a target is missed.
 #
 #   scripts/loadtest.sh            # both, 10 s per run
 #   MODE=axle DURATION=5 scripts/loadtest.sh   # one part: inflation or axle
+#   MODE=nonlinear DURATION=30 scripts/loadtest.sh   # the nonlinear axle force
 #   CARCASS_BIN=path/to/carcass scripts/loadtest.sh   # skip the build
 #   SERVE_ARGS="--report-cache-mib 0" scripts/loadtest.sh  # extra `serve` flags
 set -euo pipefail
@@ -33,7 +38,8 @@ MAX_P50_MS=1
 MIN_RATIO=0.25
 MAX_FIRST_MS=100
 MAX_AXLE_P50_MS=10
-case "$MODE" in all|inflation|axle) ;; *) echo "MODE must be all, inflation or axle, got $MODE" >&2; exit 2 ;; esac
+MAX_NONLINEAR_P50_MS=150
+case "$MODE" in all|inflation|axle|nonlinear) ;; *) echo "MODE must be all, inflation, axle or nonlinear, got $MODE" >&2; exit 2 ;; esac
 
 if ! command -v wrk >/dev/null 2>&1; then
   echo "== installing wrk"
@@ -122,7 +128,7 @@ check() { # description condition
 }
 ROWS=()
 
-if [[ "$MODE" != axle ]]; then
+if [[ "$MODE" == all || "$MODE" == inflation ]]; then
   FIRST_MS="$(ms "$(curl -sf -o /dev/null -w '%{time_total}' "$INFLATION")")"
   CACHE="$(header "$INFLATION" x-carcass-cache)"
   echo "== first (uncached) inflation of the Brewer tire at 61x180: ${FIRST_MS} ms; the next one: cache ${CACHE}"
@@ -134,10 +140,7 @@ if [[ "$MODE" != axle ]]; then
   ROWS+=(healthz inflation)
 fi
 
-if [[ "$MODE" != inflation ]]; then
-  FIRST_AXLE_MS="$(ms "$(curl -sf -o /dev/null -w '%{time_total}' "$AXLE")")"
-  AXLE_CACHE="$(header "$AXLE" x-carcass-cache)"
-  echo "== first (uncached) axle force of the Brewer tire at 61x180, 3000 lbf at 95 psi: ${FIRST_AXLE_MS} ms (prepared contact built); the next one: cache ${AXLE_CACHE}"
+if [[ "$MODE" == all || "$MODE" == axle || "$MODE" == nonlinear ]]; then
   # Each thread asks for its own loads, each load once: no answer is in the report cache.
   cat >"$DATA/vary-load.lua" <<'LUA'
 local threads = 0
@@ -158,6 +161,12 @@ function request()
   return wrk.format("GET", base .. string.format("%.3f", load))
 end
 LUA
+fi
+
+if [[ "$MODE" == all || "$MODE" == axle ]]; then
+  FIRST_AXLE_MS="$(ms "$(curl -sf -o /dev/null -w '%{time_total}' "$AXLE")")"
+  AXLE_CACHE="$(header "$AXLE" x-carcass-cache)"
+  echo "== first (uncached) axle force of the Brewer tire at 61x180, 3000 lbf at 95 psi: ${FIRST_AXLE_MS} ms (prepared contact built); the next one: cache ${AXLE_CACHE}"
   echo "== warm-up"
   wrk -t"$THREADS" -c"$AXLE_CONNECTIONS" -d2s "$AXLE" >/dev/null
   run axle-report-cached "$AXLE_CONNECTIONS" "$AXLE"
@@ -174,13 +183,33 @@ LUA
   ROWS+=(axle-report-cached axle-solved axle-solved-1conn)
 fi
 
+if [[ "$MODE" == nonlinear ]]; then
+  NONLINEAR="$BASE/v1/tires/$ID/axle-force?pressure=95&model=nonlinear&vertical_load=3000"
+  START="$(date +%s.%N)"
+  LOCATION="$(curl -s -o /dev/null -D - "$NONLINEAR" | tr -d '\r' | awk -F': ' 'tolower($1) == "location" { print $2 }')"
+  [[ -n "$LOCATION" ]] || { echo "the first nonlinear request did not queue a job" >&2; exit 1; }
+  STATE=""
+  for _ in $(seq 1 1200); do
+    STATE="$(curl -sf "$BASE$LOCATION" | sed -n 's/.*"state":"\([a-z]*\)".*/\1/p')"
+    [[ "$STATE" == queued || "$STATE" == running ]] || break
+    sleep 0.5
+  done
+  BUILD_S="$(awk -v a="$START" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')"
+  echo "== the nonlinear road's job ($LOCATION): $STATE after $BUILD_S s"
+  [[ "$STATE" == succeeded ]] || { echo "the nonlinear road's job did not succeed" >&2; exit 1; }
+  mark nonlinear_solve
+  run nonlinear-solved-1conn 1 -s "$DATA/vary-load.lua" "$NONLINEAR" -- 3
+  NONLINEAR_SOLVE_MS="$(stage_ms nonlinear_solve)"
+  ROWS+=(nonlinear-solved-1conn)
+fi
+
 printf '\n== summary (%s s each, %s threads; connections: inflation %s, axle %s)\n' "$DURATION" "$THREADS" "$CONNECTIONS" "$AXLE_CONNECTIONS"
 printf '%-30s %12s %9s %9s %9s %7s\n' route requests/s p50_ms p90_ms p99_ms errors
 for n in "${ROWS[@]}"; do
   printf '%-30s %12s %9s %9s %9s %7s\n' "$n" "$(rps "$n")" "$(pct "$n" 50)" "$(pct "$n" 90)" "$(pct "$n" 99)" "$(errors "$n")"
 done
 echo
-if [[ "$MODE" != axle ]]; then
+if [[ "$MODE" == all || "$MODE" == inflation ]]; then
   H_RPS="$(rps healthz)"; I_RPS="$(rps inflation)"
   RATIO="$(awk -v a="$I_RPS" -v b="$H_RPS" 'BEGIN { printf "%.2f", a / b }')"
   printf 'inflation / healthz throughput: %s\n' "$RATIO"
@@ -192,7 +221,7 @@ if [[ "$MODE" != axle ]]; then
   check "first uncached request < $MAX_FIRST_MS ms ($FIRST_MS ms)" "$FIRST_MS < $MAX_FIRST_MS"
   [[ "$CACHE" == "hit" ]] || { echo "FAIL  the second request was not a cache hit ($CACHE)"; FAIL=1; }
 fi
-if [[ "$MODE" != inflation ]]; then
+if [[ "$MODE" == all || "$MODE" == axle ]]; then
   printf 'first uncached axle force:      %s ms\n' "$FIRST_AXLE_MS"
   printf 'axle-solved, server side:       contact solve %s ms, report and JSON %s ms a request (mean); contact solve alone (1 connection) %s ms\n' "$SOLVE_MS" "$REPORT_MS" "$SOLVE_1_MS"
   check "cached-pressure axle force, solved per request, p50 < $MAX_AXLE_P50_MS ms ($(pct axle-solved 50) ms)" "$(pct axle-solved 50) < $MAX_AXLE_P50_MS"
@@ -200,5 +229,11 @@ if [[ "$MODE" != inflation ]]; then
   check "one prepared contact for every load (contact builds: $CONTACT_BUILDS)" "$CONTACT_BUILDS == 1"
   check "no errors ($(errors axle-report-cached), $(errors axle-solved), $(errors axle-solved-1conn))" "$(errors axle-report-cached) + $(errors axle-solved) + $(errors axle-solved-1conn) == 0"
   [[ "$AXLE_CACHE" == "hit" ]] || { echo "FAIL  the second axle-force request was not a cache hit ($AXLE_CACHE)"; FAIL=1; }
+fi
+if [[ "$MODE" == nonlinear ]]; then
+  printf 'nonlinear road, queued to built: %s s\n' "$BUILD_S"
+  printf 'nonlinear-solved-1conn, server side: solve %s ms a request (mean)\n' "$NONLINEAR_SOLVE_MS"
+  check "cached-pressure nonlinear axle force, one connection, p50 < $MAX_NONLINEAR_P50_MS ms ($(pct nonlinear-solved-1conn 50) ms)" "$(pct nonlinear-solved-1conn 50) < $MAX_NONLINEAR_P50_MS"
+  check "no errors ($(errors nonlinear-solved-1conn))" "$(errors nonlinear-solved-1conn) == 0"
 fi
 exit "$FAIL"
