@@ -59,8 +59,9 @@
 //!
 //! # Continuation and the table of states
 //! [`NonlinearRoad::build`] walks the deflection from 0 to the window's
-//! `max_deflection` in steps (a tangent predictor from the last settled state's rate
-//! `d/d delta` with its patch held, a step halved when Newton does not settle) and
+//! `max_deflection` in even steps (a tangent predictor from the last settled state's
+//! rate `d/d delta` with its patch held, a step halved when Newton does not settle
+//! and grown back after) and
 //! keeps every settled state with its rate. A request starts from the cubic Hermite
 //! interpolation of the two states that bracket its load or deflection, and settles
 //! in a few iterations where the patch changes little between them; a request for a
@@ -131,7 +132,10 @@ const RATE_TOLERANCE: f64 = 1e-10;
 /// nearby tangent before refactorizing.
 const RATE_ITERATIONS: usize = 50;
 
-/// Continuation steps the build aims for over the window.
+/// Continuation steps of the build over the window, evenly spaced. A request starts
+/// from the two states around it: with steps growing by half each time (five states
+/// to 2 in) the nine requests of the README's profile at 61 x 180 took 14
+/// factorizations, with eight even steps 8, for a build half again as long.
 const BUILD_STEPS: usize = 8;
 
 /// A gap below `-GAP_TOLERANCE * R_f` is a penetration.
@@ -677,7 +681,8 @@ impl NonlinearRoad {
     /// Continuation in deflection from touch to the window's end.
     fn walk(&mut self, progress: &mut dyn Progress) -> Result<()> {
         let full = self.max_deflection;
-        let mut step = full / BUILD_STEPS as f64;
+        let nominal = full / BUILD_STEPS as f64;
+        let mut step = nominal;
         let mut halvings = 0;
         let mut history = Vec::new();
         while self.table.last().map(|s| s.delta).unwrap_or(0.0) < full * (1.0 - 1e-12) {
@@ -693,7 +698,8 @@ impl NonlinearRoad {
                 Ok(settled) => {
                     let (state, _, _) = self.with_rate(settled, drive)?;
                     self.table.push(state);
-                    step = (1.5 * step).min(full / 2.0);
+                    // Back towards the even spacing after a halving.
+                    step = (2.0 * step).min(nominal);
                 }
                 Err(CoreError::Cancelled { stage }) => return Err(CoreError::Cancelled { stage }),
                 // A smaller step needs the same memory.
