@@ -495,8 +495,10 @@ fn calculix_cross_check_brewer_inflation() {
 /// the crown); the FE patch's width between carcass's contact nodes' extent and their
 /// cells' (it is, at both), and its length within one cell (2 degrees of the free
 /// radius) of the nodes' extent (+0.4%, +3.3% of it). What separates the models (the
-/// solid wall's thickness and transverse shear, the FE mesh, the penalty, carcass's
-/// contact offset along the inflated normal) is in the README.
+/// solid wall's thickness and transverse shear, where across the wall the pressure
+/// acts, the penalty, carcass's contact offset along the inflated normal) is in the
+/// README, with the FE mesh study (S8R shells to 96 x 30, whose last halving of the
+/// meridian's elements moved the load by 0.1%; carcass is 1.3% and 1.8% below it).
 #[test]
 fn calculix_cross_check_brewer_on_the_road() {
     use carcass_core::contact::Drive;
