@@ -468,6 +468,8 @@ struct ReducedFactor {
 struct Border {
     column: Vec<(usize, f64)>,
     solved: Vec<f64>,
+    /// Largest |entry| of `solved`.
+    largest: f64,
 }
 
 struct Target {
@@ -1273,9 +1275,16 @@ impl NonlinearRoad {
     /// Solves the reduced system for the active set `f` solves for (its own, or
     /// the target [`retarget`](Self::retarget) prepared), in place: the decoupled
     /// unknowns' right-hand side is zeroed first and their solution is zero.
-    fn reduced_solve(&self, f: &ReducedFactor, cols: &mut [Vec<f64>]) {
+    ///
+    /// Returns for each column the size of what its solution was made of: the
+    /// solution's largest entry on the factorization alone, and through a border
+    /// a bound of `|y| + |W w|` (largest entries), the parts whose difference
+    /// `z = y - W w` is, so that its round-off is of their size, not of `z`'s.
+    fn reduced_solve(&self, f: &ReducedFactor, cols: &mut [Vec<f64>]) -> Vec<f64> {
+        let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let Some(t) = &f.target else {
-            return self.factor_solve(&f.llt, &f.active, cols);
+            self.factor_solve(&f.llt, &f.active, cols);
+            return cols.iter().map(|c| largest(c)).collect();
         };
         let free = self.free(&t.active);
         for v in cols.iter_mut() {
@@ -1290,6 +1299,7 @@ impl NonlinearRoad {
         self.factor_solve(&f.llt, &f.active, cols);
         let borders: Vec<&Border> = t.unknowns.iter().map(|g| &f.border[g]).collect();
         let free0 = self.free(&f.active);
+        let mut parts = Vec::with_capacity(cols.len());
         for (y, h) in cols.iter_mut().zip(&h) {
             let rhs = nalgebra::DVector::from_fn(borders.len(), |i, _| {
                 let by: f64 = borders[i]
@@ -1308,6 +1318,12 @@ impl NonlinearRoad {
                 .schur
                 .solve(&rhs)
                 .expect("the border's system was found invertible when it was made");
+            let corrections: f64 = borders
+                .iter()
+                .zip(w.iter())
+                .map(|(b, wi)| wi.abs() * b.largest)
+                .sum();
+            parts.push(largest(y) + corrections + w.amax());
             for (b, wi) in borders.iter().zip(w.iter()) {
                 for (x, s) in y.iter_mut().zip(&b.solved) {
                     *x -= wi * s;
@@ -1317,6 +1333,7 @@ impl NonlinearRoad {
                 y[g] = if i < t.released { w[i] } else { 0.0 };
             }
         }
+        parts
     }
 
     /// Prepares `f` (factorized with tangent `k`) to solve for `active`: the
@@ -1374,7 +1391,15 @@ impl NonlinearRoad {
             .collect();
         self.factor_solve(&f.llt, &f.active, &mut solved);
         for ((g, column), solved) in missing.into_iter().zip(columns).zip(solved) {
-            f.border.insert(g, Border { column, solved });
+            let largest = solved.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            f.border.insert(
+                g,
+                Border {
+                    column,
+                    solved,
+                    largest,
+                },
+            );
         }
         let p = unknowns.len();
         let borders: Vec<&Border> = unknowns.iter().map(|g| &f.border[g]).collect();
@@ -1480,9 +1505,9 @@ impl NonlinearRoad {
         let mut cols = vec![(0..n).map(|g| -r0t[g] - kb[g]).collect::<Vec<f64>>(), k1];
         #[cfg(debug_assertions)]
         let given = cols.clone();
-        self.reduced_solve(f, &mut cols);
+        let _parts = self.reduced_solve(f, &mut cols);
         #[cfg(debug_assertions)]
-        self.check_solved(k, active, &given, &cols);
+        self.check_solved(k, active, &given, &cols, &_parts);
         let base: Vec<f64> = (0..n).map(|g| cols[0][g] + vb[g]).collect();
         let slope: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
         let kbase = self.turned_product(k, &base);
@@ -1520,6 +1545,11 @@ impl NonlinearRoad {
     /// factorization or through a border, solved the system of the factorized
     /// tangent `k`: the free unknowns' equations hold to near round-off of the
     /// right-hand side (largest entries), and the prescribed unknowns are zero.
+    /// Beside that, the round-off of a backward-stable solve, `1e-12 |K'| parts`
+    /// (`parts` from [`Self::reduced_solve`]: the solution, or through a border the
+    /// parts it is the difference of; `|K'| <= 3 |K|` in the max-row-sum norm, the
+    /// turning being orthonormal 3 x 3 blocks), which decides where the right-hand
+    /// side is itself at round-off level (a step at a settled state).
     #[cfg(debug_assertions)]
     fn check_solved(
         &self,
@@ -1527,9 +1557,11 @@ impl NonlinearRoad {
         active: &[bool],
         given: &[Vec<f64>],
         solved: &[Vec<f64>],
+        parts: &[f64],
     ) {
         let free = self.free(active);
-        for (h, z) in given.iter().zip(solved) {
+        let norm = 3.0 * k.max_row_sum();
+        for ((h, z), part) in given.iter().zip(solved).zip(parts) {
             let kz = self.turned_product(k, z);
             let (mut err, mut scale) = (0.0f64, 0.0f64);
             for g in 0..z.len() {
@@ -1540,10 +1572,12 @@ impl NonlinearRoad {
                     assert_eq!(z[g], 0.0, "a prescribed unknown moved");
                 }
             }
-            // Measured on the tests' roads: at most 5e-14, bordered or not.
+            // Measured on the tests' roads: at most 5e-14 of the right-hand side,
+            // bordered or not.
             assert!(
-                err <= 1e-10 * scale,
-                "a reduced solve left a residual of {err:e} against {scale:e}"
+                err <= 1e-10 * scale + 1e-12 * norm * part,
+                "a reduced solve left a residual of {err:e} against {scale:e} \
+                 (of parts {part:e} through a tangent of norm {norm:e})"
             );
         }
     }

@@ -56,6 +56,21 @@ impl StationMatrix {
         self.blocks[j][(d + 2) as usize].add(p, q, v);
     }
 
+    /// Largest sum of |entries| of a row (the max-row-sum norm).
+    pub fn max_row_sum(&self) -> f64 {
+        let mut largest: f64 = 0.0;
+        for p in 0..self.n_dof {
+            for j in 0..self.n_xi {
+                let sum: f64 = self.blocks[j]
+                    .iter()
+                    .map(|b| b.row(p).1.iter().map(|v| v.abs()).sum::<f64>())
+                    .sum();
+                largest = largest.max(sum);
+            }
+        }
+        largest
+    }
+
     /// `y = K x` on the full grid.
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let (n, nd) = (self.n_xi, self.n_dof);
