@@ -336,8 +336,11 @@ pub struct LoadedState {
 /// One factorization is held, as during an answer: the road's bound counts it.
 pub struct Warm {
     state: State,
-    factor: Option<(Factor, StationMatrix)>,
+    factor: Kept,
 }
+
+/// A factorization with the tangent it was made of, where one is kept.
+type Kept = Option<(Factor, StationMatrix)>;
 
 impl std::fmt::Debug for Warm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -468,8 +471,6 @@ struct ReducedFactor {
 struct Border {
     column: Vec<(usize, f64)>,
     solved: Vec<f64>,
-    /// Largest |entry| of `solved`.
-    largest: f64,
 }
 
 struct Target {
@@ -1276,15 +1277,19 @@ impl NonlinearRoad {
     /// the target [`retarget`](Self::retarget) prepared), in place: the decoupled
     /// unknowns' right-hand side is zeroed first and their solution is zero.
     ///
-    /// Returns for each column the size of what its solution was made of: the
-    /// solution's largest entry on the factorization alone, and through a border
-    /// a bound of `|y| + |W w|` (largest entries), the parts whose difference
-    /// `z = y - W w` is, so that its round-off is of their size, not of `z`'s.
+    /// Returns, in debug builds (for [`Self::check_solved`]; empty otherwise), for
+    /// each column the size of what its solution was made of: the solution's
+    /// largest entry on the factorization alone, and through a border a bound of
+    /// `|y| + |W w|` (largest entries), the parts whose difference `z = y - W w`
+    /// is, so that its round-off is of their size, not of `z`'s.
     fn reduced_solve(&self, f: &ReducedFactor, cols: &mut [Vec<f64>]) -> Vec<f64> {
         let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let Some(t) = &f.target else {
             self.factor_solve(&f.llt, &f.active, cols);
-            return cols.iter().map(|c| largest(c)).collect();
+            return match cfg!(debug_assertions) {
+                true => cols.iter().map(|c| largest(c)).collect(),
+                false => Vec::new(),
+            };
         };
         let free = self.free(&t.active);
         for v in cols.iter_mut() {
@@ -1318,12 +1323,14 @@ impl NonlinearRoad {
                 .schur
                 .solve(&rhs)
                 .expect("the border's system was found invertible when it was made");
-            let corrections: f64 = borders
-                .iter()
-                .zip(w.iter())
-                .map(|(b, wi)| wi.abs() * b.largest)
-                .sum();
-            parts.push(largest(y) + corrections + w.amax());
+            if cfg!(debug_assertions) {
+                let corrections: f64 = borders
+                    .iter()
+                    .zip(w.iter())
+                    .map(|(b, wi)| wi.abs() * largest(&b.solved))
+                    .sum();
+                parts.push(largest(y) + corrections + w.amax());
+            }
             for (b, wi) in borders.iter().zip(w.iter()) {
                 for (x, s) in y.iter_mut().zip(&b.solved) {
                     *x -= wi * s;
@@ -1391,15 +1398,7 @@ impl NonlinearRoad {
             .collect();
         self.factor_solve(&f.llt, &f.active, &mut solved);
         for ((g, column), solved) in missing.into_iter().zip(columns).zip(solved) {
-            let largest = solved.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            f.border.insert(
-                g,
-                Border {
-                    column,
-                    solved,
-                    largest,
-                },
-            );
+            f.border.insert(g, Border { column, solved });
         }
         let p = unknowns.len();
         let borders: Vec<&Border> = unknowns.iter().map(|g| &f.border[g]).collect();
@@ -1635,7 +1634,7 @@ impl NonlinearRoad {
         drive: Drive,
         start: State,
         history: &mut Vec<NewtonStep>,
-        factor: Option<(Factor, StationMatrix)>,
+        factor: Kept,
         keep: bool,
     ) -> Result<Settled> {
         let m = self.candidates.len();
@@ -1658,7 +1657,7 @@ impl NonlinearRoad {
         };
         // The factorization in use (a warm start's, or none yet), the tangent it
         // was made of, and the active set of the last step: a settled start's own.
-        let mut current: Option<(Factor, StationMatrix)> = factor;
+        let mut current: Kept = factor;
         let mut active: Vec<bool> = match s.rate {
             Some(_) => s.lambda.iter().map(|l| *l > 0.0).collect(),
             None => vec![false; m],
@@ -1923,7 +1922,7 @@ impl NonlinearRoad {
         factored: Option<StationMatrix>,
         k: StationMatrix,
         drive: Drive,
-    ) -> Result<(Rate, Option<(Factor, StationMatrix)>)> {
+    ) -> Result<(Rate, Kept)> {
         let (m, n) = (self.candidates.len(), self.q0.len());
         let active = factor.active().to_vec();
         let f = match factor {
@@ -1975,12 +1974,7 @@ impl NonlinearRoad {
     /// The settled state with its rate (its own where it started settled), the
     /// evaluation that found it settled, and the factorization to keep for a next
     /// state near it.
-    #[allow(clippy::type_complexity)]
-    fn with_rate(
-        &self,
-        settled: Settled,
-        drive: Drive,
-    ) -> Result<(State, Forces, Option<(Factor, StationMatrix)>)> {
+    fn with_rate(&self, settled: Settled, drive: Drive) -> Result<(State, Forces, Kept)> {
         let Settled {
             mut state,
             at,
@@ -2031,13 +2025,12 @@ impl NonlinearRoad {
 
     /// The settled state as an answer, with its stiffness and checks.
     /// With the state and its rate, and the factorization to keep.
-    #[allow(clippy::type_complexity)]
     fn answer(
         &self,
         drive: Drive,
         settled: Settled,
         history: Vec<NewtonStep>,
-    ) -> Result<(LoadedState, State, Option<(Factor, StationMatrix)>)> {
+    ) -> Result<(LoadedState, State, Kept)> {
         let (m, n) = (self.candidates.len(), self.q0.len());
         let (state, at, kept) = self.with_rate(settled, drive)?;
         let s = &state;
