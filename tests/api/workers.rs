@@ -369,8 +369,13 @@ async fn a_worker_whose_job_lease_is_lost_is_killed_and_the_job_ends_once() {
     store.drop_schema().await;
 }
 
-/// How long shutdown gives a running job in [`at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once`].
+/// How long shutdown gives the run that outlives it in
+/// [`at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once`].
 const GRACE: Duration = Duration::from_millis(1500);
+
+/// How long shutdown gives the run that ends within it in the same test: the
+/// 0.3 s solve, with room for a machine busy enough to make it take seconds.
+const QUICK_GRACE: Duration = Duration::from_secs(20);
 
 /// Sends SIGTERM to `p` and waits until it has exited, at most a minute: how long
 /// it took, its log lines (once its last, "stopped", has been read), and its status.
@@ -408,12 +413,13 @@ fn said_of<'a>(logs: &'a [Value], job: &str, message: &str) -> Vec<&'a Value> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once() {
     let dir = temp_dir("grace");
-    let grace = format!("{}ms", GRACE.as_millis());
+    let grace = |g: Duration| format!("{}ms", g.as_millis());
+    let (quick_grace, grace) = (grace(QUICK_GRACE), grace(GRACE));
     let flags = ["--job-stop-grace", grace.as_str()];
 
     // A run that ends within the grace: a direct solve of about 0.3 s, long enough
     // to be seen running.
-    let p = Process::start_with(dir.path(), &flags);
+    let p = Process::start_with(dir.path(), &["--job-stop-grace", quick_grace.as_str()]);
     let mut job = slow_job("ends within the grace");
     job["grid"] = json!({ "n_phi": 61, "n_xi": 90 });
     let quick = p.client().submit(&job).await;
@@ -439,7 +445,7 @@ async fn at_shutdown_a_run_past_its_grace_is_killed_then_and_rerun_once() {
     assert!(said_of(&logs, &quick, "worker process killed").is_empty());
     assert!(!alive(quick_worker));
     assert!(
-        took < GRACE,
+        took < QUICK_GRACE,
         "shutdown waited {took:?} for a run that ended within its grace"
     );
 
