@@ -329,9 +329,10 @@ impl Grid {
 
 /// Full-grid vectors a nonlinear road holds at its peak: room for 40 settled states
 /// of its table with their rates (two vectors each; the build aims for eight steps
-/// and its tables hold five to a dozen) and Newton's residuals, steps and forces
-/// (`tests/memory.rs`).
-pub const ROAD_VECTORS: u64 = 96;
+/// and its tables hold five to a dozen), Newton's residuals, steps and forces
+/// (`tests/memory.rs`), and the deflection's step and reaction that a
+/// factorization keeps.
+pub const ROAD_VECTORS: u64 = 98;
 
 /// Heap of a contact window of `candidates` nodes on `nodes` meridian nodes of
 /// `grid`: their compliance (a square matrix), the responses of its unit loads (the

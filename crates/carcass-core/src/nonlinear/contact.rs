@@ -466,6 +466,18 @@ struct ReducedFactor {
     border: HashMap<usize, Border>,
     /// The other active set and the factorized dense system of its border.
     target: Option<Box<Target>>,
+    /// The step's response to the deflection for the active set it was solved
+    /// for, which depends on the factorization and that set alone: solved once
+    /// and kept, so that a chord step solves for its residual only.
+    slope: Option<Slope>,
+}
+
+/// What [`NonlinearRoad::reduced_step`] keeps of its deflection column: for
+/// `active`, the step per unit deflection `z1 - v1` and `K' (z1 - v1)`.
+struct Slope {
+    active: Vec<bool>,
+    step: Vec<f64>,
+    reaction: Vec<f64>,
 }
 
 struct Border {
@@ -1128,6 +1140,7 @@ impl NonlinearRoad {
                     active: active.to_vec(),
                     border: HashMap::new(),
                     target: None,
+                    slope: None,
                 }));
             }
         }
@@ -1486,31 +1499,48 @@ impl NonlinearRoad {
     /// candidates are `b - delta` (`b_k = R_f - x_k(q)`), the rest linear in the
     /// deflection, `dq' = z0 + v_b + delta (z1 - v_1)`; the multipliers are the
     /// reactions of the prescribed unknowns, and a given load fixes `delta`.
+    /// The deflection's column (`z1`, and `K' (z1 - v1)`) is solved on the first
+    /// step for an active set and kept with `f` for the steps after it.
     fn reduced_step(
         &self,
-        f: &ReducedFactor,
+        f: &mut ReducedFactor,
         k: &StationMatrix,
         s: &mut State,
         r0: &[f64],
         drive: Drive,
     ) {
         let n = self.q0.len();
-        let active = f.solves_for();
-        let (vb, v1) = self.prescribed(active, |kk| self.free_radius - self.x(&s.q, kk));
+        let active = f.solves_for().to_vec();
+        let (vb, v1) = self.prescribed(&active, |kk| self.free_radius - self.x(&s.q, kk));
         let mut r0t = r0.to_vec();
         self.turn(&mut r0t);
         let kb = self.turned_product(k, &vb);
-        let k1 = self.turned_product(k, &v1);
-        let mut cols = vec![(0..n).map(|g| -r0t[g] - kb[g]).collect::<Vec<f64>>(), k1];
+        let mut cols = vec![(0..n).map(|g| -r0t[g] - kb[g]).collect::<Vec<f64>>()];
+        let kept = f.slope.as_ref().is_some_and(|sl| sl.active == active);
+        if !kept {
+            cols.push(self.turned_product(k, &v1));
+        }
         #[cfg(debug_assertions)]
         let given = cols.clone();
         let _parts = self.reduced_solve(f, &mut cols);
         #[cfg(debug_assertions)]
-        self.check_solved(k, active, &given, &cols, &_parts);
+        self.check_solved(k, &active, &given, &cols, &_parts);
+        if !kept {
+            let step: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
+            let reaction = self.turned_product(k, &step);
+            f.slope = Some(Slope {
+                active: active.clone(),
+                step,
+                reaction,
+            });
+        }
+        let Slope {
+            step: slope,
+            reaction: c1,
+            ..
+        } = f.slope.as_ref().expect("solved above");
         let base: Vec<f64> = (0..n).map(|g| cols[0][g] + vb[g]).collect();
-        let slope: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
         let kbase = self.turned_product(k, &base);
-        let c1 = self.turned_product(k, &slope);
         // lambda_k(delta) = -(r0' + K' dq')_{k0} = -(c0_k + delta c1_k).
         let c0: Vec<f64> = (0..n).map(|g| r0t[g] + kbase[g]).collect();
         let delta = match drive {
