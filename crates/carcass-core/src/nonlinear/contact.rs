@@ -113,8 +113,10 @@ const CHORD: f64 = 0.1;
 
 /// A factorization is also reused while this many more chord steps at the last
 /// step's rate would reach the tolerance: a tangent and a factorization cost
-/// about as much as eight chord steps at 61 x 180 (0.6-0.8 s against 0.09 s).
-const CHORD_STEPS: i32 = 8;
+/// about as much as ten to fourteen chord steps at 61 x 180 (0.45-0.7 s against
+/// 40-50 ms, a chord step solving for its residual alone). With eight, a
+/// deflection between two states of the table took a second factorization.
+const CHORD_STEPS: i32 = 10;
 
 /// Most unknowns in the border of a factorization (the normals whose status
 /// differs from the active set it was made for) before a new one is made: each
