@@ -559,10 +559,13 @@ impl IntoResponse for ApiError {
                 .headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from(s));
         }
-        if self.status == StatusCode::PAYLOAD_TOO_LARGE {
-            // The body was refused unread, so this connection cannot carry another
-            // request: say so, or a client's pool would reuse it as the server
-            // closes it (RFC 9112, section 9.6).
+        if matches!(
+            self.status,
+            StatusCode::PAYLOAD_TOO_LARGE | StatusCode::UNSUPPORTED_MEDIA_TYPE
+        ) {
+            // The body was refused unread (too large, or not JSON), so this
+            // connection cannot carry another request: say so, or a client's pool
+            // would reuse it as the server closes it (RFC 9112, section 9.6).
             response
                 .headers_mut()
                 .insert(header::CONNECTION, HeaderValue::from_static("close"));

@@ -35,8 +35,14 @@ async fn bad_inputs_get_problem_json_naming_the_field() {
         "malformed-json",
     )
     .await;
+    let r = send_raw("units: SI", "text/yaml").await.unwrap();
+    // Refused unread, as a body over the limit is (below): the connection closes.
+    assert_eq!(
+        r.headers().get("connection").map(|v| v.as_bytes()),
+        Some(&b"close"[..])
+    );
     problem(
-        send_raw("units: SI", "text/yaml").await.unwrap(),
+        r,
         StatusCode::UNSUPPORTED_MEDIA_TYPE,
         "unsupported-media-type",
     )
