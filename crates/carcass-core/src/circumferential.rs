@@ -109,6 +109,10 @@ pub struct Circumferential {
     sin_half: f64,
     cos_table: Vec<f64>,
     sin_table: Vec<f64>,
+    /// Every stencil's [`Circumferential::cylindrical`] matrix at harmonic 0, which
+    /// is real: an axisymmetric state applies them at every location of every
+    /// Newton step, and each costs ten sines to build.
+    axisymmetric: [Matrix3<f64>; 6],
 }
 
 /// `(sign, j)` with `sin(pi k / n) = sign sin(pi j / n)` and `0 <= j <= n / 2`: the
@@ -144,13 +148,22 @@ impl Circumferential {
         // e^{i 2 pi m / n_xi}: the angle 2 pi m / n_xi is pi (2m) / n_xi.
         let cos_table = (0..n).map(|m| cos_pi(2 * m, n)).collect();
         let sin_table = (0..n).map(|m| sin_pi(2 * m, n)).collect();
-        Self {
+        let mut c = Self {
             n_xi,
             dxi: 2.0 * std::f64::consts::PI / n_xi as f64,
             sin_half: sin_pi(1, n),
             cos_table,
             sin_table,
-        }
+            axisymmetric: [Matrix3::zeros(); 6],
+        };
+        c.axisymmetric = Stencil::ALL.map(|s| c.cylindrical(s, 0).map(|x| x.re));
+        c
+    }
+
+    /// The matrix of stencil `s` at harmonic 0 (real), as
+    /// [`Circumferential::cylindrical`] gives it.
+    pub fn axisymmetric(&self, s: Stencil) -> &Matrix3<f64> {
+        &self.axisymmetric[s.index()]
     }
 
     /// `e^{i 2 pi m / n_xi}` for any integer `m`.
@@ -439,6 +452,20 @@ mod tests {
             let len = chord.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
             assert!((len - 2.5).abs() < 1e-14, "n_xi {n_xi}: {len}");
             assert!(chord.iter().all(|x| x.im.abs() < 1e-15));
+        }
+    }
+
+    /// Harmonic 0 has no imaginary part: the real matrices an axisymmetric state
+    /// applies drop nothing of the complex ones.
+    #[test]
+    fn harmonic_zero_is_real_and_cached_as_it_is() {
+        for n_xi in [3, 4, 7, 180, 360] {
+            let c = Circumferential::new(n_xi);
+            for s in Stencil::ALL {
+                let m = c.cylindrical(s, 0);
+                assert!(m.iter().all(|x| x.im == 0.0), "n_xi {n_xi}, {s:?}: {m}");
+                assert_eq!(*c.axisymmetric(s), m.map(|x| x.re), "n_xi {n_xi}, {s:?}");
+            }
         }
     }
 

@@ -51,7 +51,7 @@ use crate::error::{CoreError, Result};
 use crate::grid::Grid;
 use crate::loads::load_vector;
 use crate::progress::{check, Progress};
-use crate::shell::energy::{node_displacements, AxisymmetricState};
+use crate::shell::energy::{internal_forces, node_displacements, AxisymmetricState};
 use crate::shell::pressure::axisymmetric_forces;
 use crate::shell::stiffness::Operator;
 use crate::shell::{dof, Mesh};
@@ -170,7 +170,7 @@ impl Problem<'_> {
     /// Residual and the norm of the external load, at pressure scale `level`.
     fn residual(&self, q: &[f64], level: f64) -> (Vec<f64>, f64) {
         let f = self.load(q, level);
-        let g = AxisymmetricState::new(self.mesh, q).gradient(self.mesh, q.len());
+        let g = internal_forces(self.mesh, q);
         let r: Vec<f64> = g.iter().zip(&f).map(|(a, b)| a - b).collect();
         (r, norm(&f, &self.free))
     }
@@ -381,10 +381,7 @@ pub fn inflate(
     // times it is lost in that round-off for Newton's relative test, and was
     // halved to nothing (3.4e-109 psi took 21 s to fail): it is refused by its
     // field, and the linear model, exact at so small a load, is named.
-    let floor = norm(
-        &AxisymmetricState::new(&mesh, &q).gradient(&mesh, nd),
-        &problem.free,
-    );
+    let floor = norm(&internal_forces(&mesh, &q), &problem.free);
     // The load alone: the residual would evaluate those internal forces again.
     let load = norm(&problem.load(&q, full), &problem.free);
     // False too where either is not a number.
@@ -515,9 +512,7 @@ fn answer(mesh: &Mesh, problem: &Problem, q: &[f64]) -> Solution {
                 + loc.kinematics[0]
                     .terms
                     .iter()
-                    .map(|t| {
-                        mesh.circ.cylindrical(t.stencil, 0).map(|x| x.re) * u[t.node] * t.coeff
-                    })
+                    .map(|t| mesh.circ.axisymmetric(t.stencil) * u[t.node] * t.coeff)
                     .sum::<nalgebra::Vector3<f64>>();
             let node = &mesh.nodes[i];
             let (t0, n0) = (node.tangent(), node.normal());

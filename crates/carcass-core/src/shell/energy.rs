@@ -55,7 +55,7 @@
 //! grid the same sums are taken in space, station by station.
 
 use super::mesh::Mesh;
-use super::strain::{self, local_frame, Kind, Kinematic, Location, StrainValues};
+use super::strain::{self, local_frame, Kind, Kinematic, Location, StrainFirst, StrainValues};
 use crate::circumferential::Symbols;
 use crate::solve::band::Band;
 use nalgebra::{Matrix3, Vector3};
@@ -371,7 +371,7 @@ pub fn node_displacements(mesh: &Mesh, q: &[f64]) -> Vec<Vector3<f64>> {
 fn axisymmetric_delta(mesh: &Mesh, k: &Kinematic, u: &[Vector3<f64>], q: &[f64]) -> Vector3<f64> {
     let mut v = Vector3::zeros();
     for t in &k.terms {
-        let p = mesh.circ.cylindrical(t.stencil, 0).map(|x| x.re);
+        let p = mesh.circ.axisymmetric(t.stencil);
         v += p * u[t.node] * t.coeff;
     }
     if let Some(d) = &k.director {
@@ -381,34 +381,107 @@ fn axisymmetric_delta(mesh: &Mesh, k: &Kinematic, u: &[Vector3<f64>], q: &[f64])
     v
 }
 
+/// A location's strains and their first derivatives, with or without the second.
+trait Strained {
+    fn count(&self) -> usize;
+    fn values(&self) -> &[f64; 2];
+    fn grad(&self) -> &[[f64; 12]; 2];
+}
+
+/// Both strain records carry the same first-order fields.
+macro_rules! strained {
+    ($($t:ty),*) => {$(
+        impl Strained for $t {
+            fn count(&self) -> usize {
+                self.count
+            }
+            fn values(&self) -> &[f64; 2] {
+                &self.values
+            }
+            fn grad(&self) -> &[[f64; 12]; 2] {
+                &self.grad
+            }
+        }
+    )*};
+}
+strained!(StrainValues, StrainFirst);
+
 /// Corner strains from location strains (with their signs of shift irrelevant on
 /// an axisymmetric state).
-fn corner_vector(corner: &Corner, strains: &[StrainValues]) -> Vec<f64> {
+fn corner_vector<S: Strained>(corner: &Corner, strains: &[S]) -> Vec<f64> {
     corner
         .strains
         .iter()
-        .map(|s| strains[s.location].values[s.strain])
+        .map(|s| strains[s.location].values()[s.strain])
         .collect()
+}
+
+/// `eval(location, kinematic vectors' changes)` at every location of the
+/// axisymmetric state `q`.
+fn at_locations<T>(
+    mesh: &Mesh,
+    q: &[f64],
+    eval: impl Fn(&Location, &[Vector3<f64>]) -> T,
+) -> Vec<T> {
+    let u = node_displacements(mesh, q);
+    let mut delta = Vec::new();
+    mesh.scheme
+        .locations
+        .iter()
+        .map(|loc| {
+            delta.clear();
+            delta.extend(
+                loc.kinematics
+                    .iter()
+                    .map(|k| axisymmetric_delta(mesh, k, &u, q)),
+            );
+            eval(loc, &delta)
+        })
+        .collect()
+}
+
+/// The energy's gradient with respect to one station's unknowns at the
+/// axisymmetric state `q` (the internal force of harmonic 0 per station): what
+/// [`AxisymmetricState::gradient`] gives, without the strains' Hessians that only
+/// the tangent needs.
+pub fn internal_forces(mesh: &Mesh, q: &[f64]) -> Vec<f64> {
+    let strains = at_locations(mesh, q, |loc, delta| loc.first(delta));
+    let stress = stresses(mesh, &strains);
+    gradient(mesh, &strains, &stress, q.len())
+}
+
+/// `sum_locations sigma_s dE_s/dq` at harmonic 0.
+fn gradient<S: Strained>(
+    mesh: &Mesh,
+    strains: &[S],
+    stress: &[[f64; 2]],
+    n_dof: usize,
+) -> Vec<f64> {
+    let mut g = vec![0.0; n_dof];
+    let zero = mesh.circ.symbols(0);
+    let mut cols = Vec::new();
+    for (loc, (sv, sigma)) in mesh.scheme.locations.iter().zip(strains.iter().zip(stress)) {
+        for (k, kin) in loc.kinematics.iter().enumerate() {
+            strain::symbol(mesh, kin, &zero, &mut cols);
+            for &(d, col) in &cols {
+                for s in 0..sv.count() {
+                    let mut x = 0.0;
+                    for c in 0..3 {
+                        x += sv.grad()[s][3 * k + c] * col[c].re;
+                    }
+                    g[d] += sigma[s] * x;
+                }
+            }
+        }
+    }
+    g
 }
 
 impl AxisymmetricState {
     /// The state of displacements `q` (per-station unknowns, the same at every station).
     pub fn new(mesh: &Mesh, q: &[f64]) -> Self {
-        let u = node_displacements(mesh, q);
-        let strains: Vec<StrainValues> = mesh
-            .scheme
-            .locations
-            .iter()
-            .map(|loc| {
-                let delta: Vec<Vector3<f64>> = loc
-                    .kinematics
-                    .iter()
-                    .map(|k| axisymmetric_delta(mesh, k, &u, q))
-                    .collect();
-                loc.strains(&delta)
-            })
-            .collect();
-        let stress = stresses(mesh, &strains, &strains);
+        let strains = at_locations(mesh, q, |loc, delta| loc.strains(delta));
+        let stress = stresses(mesh, &strains);
         let geometric = geometric(&strains, &stress);
         Self {
             strains,
@@ -444,7 +517,7 @@ impl AxisymmetricState {
                 sv
             })
             .collect();
-        let stress = stresses(mesh, &linear, &reference.strains);
+        let stress = stresses(mesh, &linear);
         let geometric = geometric(&reference.strains, &stress);
         Self {
             strains: reference.strains,
@@ -475,36 +548,14 @@ impl AxisymmetricState {
     /// The energy's gradient with respect to one station's unknowns (the internal
     /// force of harmonic 0 per station).
     pub fn gradient(&self, mesh: &Mesh, n_dof: usize) -> Vec<f64> {
-        let mut g = vec![0.0; n_dof];
-        let zero = mesh.circ.symbols(0);
-        let mut cols = Vec::new();
-        for (loc, (sv, sigma)) in mesh
-            .scheme
-            .locations
-            .iter()
-            .zip(self.strains.iter().zip(&self.stress))
-        {
-            for (k, kin) in loc.kinematics.iter().enumerate() {
-                strain::symbol(mesh, kin, &zero, &mut cols);
-                for &(d, col) in &cols {
-                    for s in 0..sv.count {
-                        let mut x = 0.0;
-                        for c in 0..3 {
-                            x += sv.grad[s][3 * k + c] * col[c].re;
-                        }
-                        g[d] += sigma[s] * x;
-                    }
-                }
-            }
-        }
-        g
+        gradient(mesh, &self.strains, &self.stress, n_dof)
     }
 }
 
 /// `sigma[location][strain] = sum_corners w (ABD e)_component`, with `e` from
-/// `values` and the result attached to the locations of `at`.
-fn stresses(mesh: &Mesh, values: &[StrainValues], at: &[StrainValues]) -> Vec<[f64; 2]> {
-    let mut sigma = vec![[0.0; 2]; at.len()];
+/// `values`.
+fn stresses<S: Strained>(mesh: &Mesh, values: &[S]) -> Vec<[f64; 2]> {
+    let mut sigma = vec![[0.0; 2]; values.len()];
     for c in &mesh.scheme.corners {
         let e = corner_vector(c, values);
         let n = e.len();

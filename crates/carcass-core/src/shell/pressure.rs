@@ -108,7 +108,7 @@ fn vertex_position(
     } else {
         Stencil::Next
     };
-    mesh.circ.cylindrical(stencil, 0).map(|x| x.re) * pos[node]
+    mesh.circ.axisymmetric(stencil) * pos[node]
 }
 
 /// Per-station nodal pressure forces (per unit pressure) at an axisymmetric state
@@ -128,7 +128,7 @@ pub fn axisymmetric_forces(mesh: &Mesh, u: &[Vector3<f64>], n_dof: usize) -> Vec
             } else {
                 Stencil::Next
             };
-            let p = mesh.circ.cylindrical(stencil, 0).map(|x| x.re);
+            let p = mesh.circ.axisymmetric(stencil);
             let g = local_frame(mesh, node).transpose() * p.transpose() * f[k];
             for c in 0..3 {
                 out[super::dof(node, c)] += g[c];

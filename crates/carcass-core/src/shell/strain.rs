@@ -177,13 +177,7 @@ impl Kinematic {
     ) -> Vector3<f64> {
         let mut v = Vector3::zeros();
         for t in &self.terms {
-            let p = circ.cylindrical(t.stencil, 0);
-            let x = positions[t.node];
-            for r in 0..3 {
-                for c in 0..3 {
-                    v[r] += t.coeff * p[(r, c)].re * x[c];
-                }
-            }
+            v += circ.axisymmetric(t.stencil) * positions[t.node] * t.coeff;
         }
         if let Some(d) = &self.director {
             v += d.coeff * d.tangent;
