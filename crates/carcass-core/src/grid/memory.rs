@@ -11,7 +11,7 @@
 //!   strains; per station the cosine and sine tables and the FFT plans of both
 //!   directions (a length without small factors is done by Bluestein's algorithm on a
 //!   power of two of at least `2 n - 1`: at most [`FFT_WORDS`] complex words a station);
-//! - the **operator**: a strain record (values, gradients, Hessians) and the stresses
+//! - the **operator**: a strain record (values and gradients) and the stresses
 //!   of every location; about a prestressed state also the geometric stiffness of each
 //!   location, and while it is built the reference and linearised strain records;
 //! - the **harmonic matrices**: `K_n` of every harmonic, banded, complex;
@@ -36,7 +36,7 @@
 use super::{Grid, Route};
 use crate::shell::energy::{Corner, CornerStrain, RealKinematic};
 use crate::shell::mesh::{Half, Node};
-use crate::shell::strain::{Kinematic, Location, StrainValues, Term};
+use crate::shell::strain::{Kinematic, Location, StrainFirst, Term};
 use crate::shell::HALF_BANDWIDTH;
 use nalgebra::{Matrix3, Vector3};
 use num_complex::Complex64;
@@ -134,7 +134,7 @@ impl Grid {
     /// Heap of the stiffness operator about the undeformed state, or about a
     /// prestressed one with what building it holds at its peak (module doc).
     pub fn operator_bytes(&self, prestressed: bool) -> u64 {
-        let record = words::<StrainValues>(1);
+        let record = words::<StrainFirst>(1);
         let per_location = record + words::<[f64; 2]>(1) + words::<Option<Box<[f64; 144]>>>(1);
         let extra = if prestressed {
             // Geometric stiffness of every location, and the reference and linearised

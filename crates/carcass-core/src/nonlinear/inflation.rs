@@ -51,7 +51,7 @@ use crate::error::{CoreError, Result};
 use crate::grid::Grid;
 use crate::loads::load_vector;
 use crate::progress::{check, Progress};
-use crate::shell::energy::{internal_forces, node_displacements, AxisymmetricState};
+use crate::shell::energy::{axisymmetric_strains, internal_forces, node_displacements};
 use crate::shell::pressure::axisymmetric_forces;
 use crate::shell::stiffness::Operator;
 use crate::shell::{dof, Mesh};
@@ -157,6 +157,24 @@ fn norm(v: &[f64], free: &[bool]) -> f64 {
         .sqrt()
 }
 
+/// A state with what its residual evaluation gave: the load on it and the
+/// residual, so that no state is evaluated twice (the line search's accepted state
+/// is the next iteration's, and the last one is the answer's).
+struct Evaluated {
+    q: Vec<f64>,
+    load: Vec<f64>,
+    r: Vec<f64>,
+    /// The norm of `load` over the unknowns solved for.
+    scale: f64,
+}
+
+impl Evaluated {
+    /// The residual relative to the load, over the unknowns solved for.
+    fn relative(&self, free: &[bool]) -> f64 {
+        norm(&self.r, free) / self.scale.max(f64::MIN_POSITIVE)
+    }
+}
+
 /// The nonlinear problem at one pressure.
 struct Problem<'a> {
     mesh: &'a Mesh,
@@ -167,12 +185,13 @@ struct Problem<'a> {
 }
 
 impl Problem<'_> {
-    /// Residual and the norm of the external load, at pressure scale `level`.
-    fn residual(&self, q: &[f64], level: f64) -> (Vec<f64>, f64) {
-        let f = self.load(q, level);
-        let g = internal_forces(self.mesh, q);
-        let r: Vec<f64> = g.iter().zip(&f).map(|(a, b)| a - b).collect();
-        (r, norm(&f, &self.free))
+    /// The residual at `q` and pressure scale `level`.
+    fn evaluate(&self, q: Vec<f64>, level: f64) -> Evaluated {
+        let load = self.load(&q, level);
+        let g = internal_forces(self.mesh, &q);
+        let r: Vec<f64> = g.iter().zip(&load).map(|(a, b)| a - b).collect();
+        let scale = norm(&load, &self.free);
+        Evaluated { q, load, r, scale }
     }
 
     /// The load vector at state `q` and level `level` of the full pressure.
@@ -217,32 +236,29 @@ impl Problem<'_> {
             .sum()
     }
 
-    /// The relative residual at `q` and the potential's slope `d . R(q)` along `d`.
-    fn probe(&self, q: &[f64], d: &[f64], level: f64) -> (f64, f64) {
-        let (r, scale) = self.residual(q, level);
-        (
-            norm(&r, &self.free) / scale.max(f64::MIN_POSITIVE),
-            self.slope(d, &r),
-        )
+    /// The state `from + alpha d` evaluated, its relative residual and the
+    /// potential's slope `d . R` there.
+    fn probe(&self, from: &Evaluated, d: &[f64], alpha: f64, level: f64) -> (Evaluated, f64, f64) {
+        let e = self.evaluate(Self::along(&from.q, d, alpha), level);
+        let (rel, slope) = (e.relative(&self.free), self.slope(d, &e.r));
+        (e, rel, slope)
     }
 
-    /// The step length along the Newton step `d` from `q` (residual `r`, relative
-    /// residual `rel`) and the state it reaches, or `None` when no length is
-    /// acceptable (module doc, "Globalisation").
+    /// The step length along the Newton step `d` from `from` (relative residual
+    /// `rel`) and the state it reaches, or `None` when no length is acceptable
+    /// (module doc, "Globalisation").
     fn line_search(
         &self,
-        q: &[f64],
-        r: &[f64],
+        from: &Evaluated,
         d: &[f64],
         rel: f64,
         level: f64,
-    ) -> (f64, Option<Vec<f64>>) {
-        let full = Self::along(q, d, 1.0);
-        let (rel1, s1) = self.probe(&full, d, level);
+    ) -> (f64, Option<Evaluated>) {
+        let (full, rel1, s1) = self.probe(from, d, 1.0, level);
         if rel1.is_finite() && rel1 < (1.0 - 1e-4) * rel {
             return (1.0, Some(full));
         }
-        let s0 = self.slope(d, r);
+        let s0 = self.slope(d, &from.r);
         if s0 < 0.0 && s1.is_finite() {
             if s1 <= 0.0 {
                 // The energy falls along the whole step.
@@ -260,8 +276,7 @@ impl Problem<'_> {
                     let a = (lo * s_hi - hi * s_lo) / (s_hi - s_lo);
                     a.clamp(lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
                 };
-                let cand = Self::along(q, d, alpha);
-                let (relc, s) = self.probe(&cand, d, level);
+                let (cand, relc, s) = self.probe(from, d, alpha, level);
                 if !(relc.is_finite() && s.is_finite()) {
                     // Past a state the energy cannot be evaluated at: a bound.
                     (hi, s_hi, side) = (alpha, f64::MAX, 0);
@@ -289,8 +304,7 @@ impl Problem<'_> {
         // Not a descent direction of the potential: backtracking on the residual.
         let mut alpha = 0.5;
         for _ in 0..11 {
-            let cand = Self::along(q, d, alpha);
-            let (relc, _) = self.probe(&cand, d, level);
+            let (cand, relc, _) = self.probe(from, d, alpha, level);
             if relc.is_finite() && relc < (1.0 - 1e-4 * alpha) * rel {
                 return (alpha, Some(cand));
             }
@@ -402,13 +416,14 @@ pub fn inflate(
     let (mut done, mut step) = (0.0f64, full);
     let mut halvings = 0;
     let mut iterations = 0;
+    // The last converged state, evaluated at its level.
+    let mut settled = None;
     while done < full {
         let target = (done + step).min(full);
-        let mut trial = q.clone();
+        let mut trial = problem.evaluate(q.clone(), target);
         let mut converged = false;
         for it in 1..=newton.max_iterations {
-            let (r, scale) = problem.residual(&trial, target);
-            let rel = norm(&r, &problem.free) / scale.max(f64::MIN_POSITIVE);
+            let rel = trial.relative(&problem.free);
             if !rel.is_finite() {
                 break;
             }
@@ -423,11 +438,11 @@ pub fn inflate(
                 converged = true;
                 break;
             }
-            let dq = match problem.step(&trial, &r, target) {
+            let dq = match problem.step(&trial.q, &trial.r, target) {
                 Ok(dq) => dq,
                 Err(_) => break,
             };
-            let (alpha, accepted) = problem.line_search(&trial, &r, &dq, rel, target);
+            let (alpha, accepted) = problem.line_search(&trial, &dq, rel, target);
             history.push(NewtonStep {
                 level: target,
                 iteration: it,
@@ -443,7 +458,8 @@ pub fn inflate(
             }
         }
         if converged {
-            q = trial;
+            q.clone_from(&trial.q);
+            settled = Some(trial);
             done = target;
             // Grow the step again after a success.
             step = (2.0 * step).min(full);
@@ -460,7 +476,11 @@ pub fn inflate(
             step *= 0.5;
         }
     }
-    let solution = answer(&mesh, &problem, &q);
+    let settled = match settled {
+        Some(s) if done == full => s,
+        _ => problem.evaluate(q.clone(), full),
+    };
+    let solution = answer(&mesh, &problem, &settled);
     Ok(NonlinearInflation {
         pressure,
         state: q,
@@ -471,34 +491,36 @@ pub fn inflate(
 
 /// The converged state as a [`Solution`]: fields from the finite strains, and the
 /// checks of the deformed configuration.
-fn answer(mesh: &Mesh, problem: &Problem, q: &[f64]) -> Solution {
+fn answer(mesh: &Mesh, problem: &Problem, settled: &Evaluated) -> Solution {
     let (n_xi, nd, n_phi) = (mesh.grid.n_xi, mesh.n_dof(), mesh.grid.n_phi);
-    let full = problem.full();
-    let (r, scale) = problem.residual(q, full);
-    let f = external(mesh, q, &problem.loads, &problem.edges);
+    let Evaluated {
+        q,
+        load: f,
+        r,
+        scale,
+    } = settled;
+    let scale = *scale;
     let reactions: Vec<f64> = r
         .iter()
         .zip(&problem.pinned)
         .map(|(x, p)| if *p { *x } else { 0.0 })
         .collect();
-    let residual = norm(&r, &problem.free) / scale.max(f64::MIN_POSITIVE);
+    let residual = norm(r, &problem.free) / scale.max(f64::MIN_POSITIVE);
     // The smallest relative change of the internal forces `g = f + r` and of the
     // load that the state satisfies exactly.
-    let internal: Vec<f64> = r.iter().zip(&f).map(|(a, b)| a + b).collect();
+    let internal: Vec<f64> = r.iter().zip(f.iter()).map(|(a, b)| a + b).collect();
     let backward = norm(&internal, &problem.free) + scale;
-    let backward_error = norm(&r, &problem.free) / backward.max(f64::MIN_POSITIVE);
+    let backward_error = norm(r, &problem.free) / backward.max(f64::MIN_POSITIVE);
     let grid = |v: &[f64]| -> Vec<f64> { (0..n_xi).flat_map(|_| v.iter().copied()).collect() };
     let qg = grid(q);
-    let equilibrium = statics::equilibrium(mesh, &qg, &grid(&f), &grid(&reactions));
+    let equilibrium = statics::equilibrium(mesh, &qg, &grid(f), &grid(&reactions));
     let spectrum = |v: &[f64]| {
         let mut s = Spectrum::zero(n_xi, nd);
         s.add_axisymmetric(v);
         s
     };
     // Node fields from the finite strains of the state.
-    let state = AxisymmetricState::new(mesh, q);
-    let strains: Vec<[Complex64; 2]> = state
-        .strains
+    let strains: Vec<[Complex64; 2]> = axisymmetric_strains(mesh, q)
         .iter()
         .map(|sv| sv.values.map(|x| Complex64::new(x, 0.0)))
         .collect();
@@ -528,7 +550,7 @@ fn answer(mesh: &Mesh, problem: &Problem, q: &[f64]) -> Solution {
         harmonic_node_fields(mesh, &strains, &tangent_rot, &qc, 0),
     );
     Solution {
-        loads: spectrum(&f),
+        loads: spectrum(f),
         displacements: spectrum(q),
         reactions: spectrum(&reactions),
         residual,

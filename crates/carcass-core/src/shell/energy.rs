@@ -323,7 +323,9 @@ fn real_kinematic(mesh: &Mesh, k: &Kinematic) -> RealKinematic {
 /// put on them.
 #[derive(Debug, Clone)]
 pub struct AxisymmetricState {
-    pub strains: Vec<StrainValues>,
+    /// The strains and their first derivatives; their second derivatives enter
+    /// only through `geometric`, which weights them with the stresses.
+    pub strains: Vec<StrainFirst>,
     /// `sigma[location][strain] = sum over corners of w (ABD e)` for that strain.
     pub stress: Vec<[f64; 2]>,
     /// `sum_s sigma_s H_s` of each location, where any stress acts: the geometric
@@ -331,24 +333,19 @@ pub struct AxisymmetricState {
     pub geometric: Vec<Option<Box<[f64; 144]>>>,
 }
 
-/// `sum_s sigma_s H_s` for every location.
-fn geometric(strains: &[StrainValues], stress: &[[f64; 2]]) -> Vec<Option<Box<[f64; 144]>>> {
-    strains
-        .iter()
-        .zip(stress)
-        .map(|(sv, sigma)| {
-            if (0..sv.count).all(|s| sigma[s] == 0.0) {
-                return None;
-            }
-            let mut h = Box::new([0.0; 144]);
-            for s in 0..sv.count {
-                for (x, y) in h.iter_mut().zip(sv.hess[s].iter()) {
-                    *x += sigma[s] * y;
-                }
-            }
-            Some(h)
-        })
-        .collect()
+/// `sum_s sigma_s H_s` for every location where a stress acts, the Hessians taken
+/// at the axisymmetric state `q`: summed as they are made, not kept one by one.
+fn geometric(mesh: &Mesh, q: &[f64], stress: &[[f64; 2]]) -> Vec<Option<Box<[f64; 144]>>> {
+    let mut sigma = stress.iter();
+    at_locations(mesh, q, |loc, delta| {
+        let sigma = *sigma.next().expect("a stress for every location");
+        if sigma == [0.0; 2] {
+            return None;
+        }
+        let mut h = Box::new([0.0; 144]);
+        loc.add_weighted_hessian(delta, sigma, &mut h);
+        Some(h)
+    })
 }
 
 /// Per-station unknowns `q` (a real harmonic-0 amplitude) as cylindrical node
@@ -421,7 +418,7 @@ fn corner_vector<S: Strained>(corner: &Corner, strains: &[S]) -> Vec<f64> {
 fn at_locations<T>(
     mesh: &Mesh,
     q: &[f64],
-    eval: impl Fn(&Location, &[Vector3<f64>]) -> T,
+    mut eval: impl FnMut(&Location, &[Vector3<f64>]) -> T,
 ) -> Vec<T> {
     let u = node_displacements(mesh, q);
     let mut delta = Vec::new();
@@ -445,9 +442,15 @@ fn at_locations<T>(
 /// [`AxisymmetricState::gradient`] gives, without the strains' Hessians that only
 /// the tangent needs.
 pub fn internal_forces(mesh: &Mesh, q: &[f64]) -> Vec<f64> {
-    let strains = at_locations(mesh, q, |loc, delta| loc.first(delta));
+    let strains = axisymmetric_strains(mesh, q);
     let stress = stresses(mesh, &strains);
     gradient(mesh, &strains, &stress, q.len())
+}
+
+/// The strains of every location at the axisymmetric state `q`, with their first
+/// derivatives.
+pub fn axisymmetric_strains(mesh: &Mesh, q: &[f64]) -> Vec<StrainFirst> {
+    at_locations(mesh, q, |loc, delta| loc.first(delta))
 }
 
 /// `sum_locations sigma_s dE_s/dq` at harmonic 0.
@@ -480,9 +483,9 @@ fn gradient<S: Strained>(
 impl AxisymmetricState {
     /// The state of displacements `q` (per-station unknowns, the same at every station).
     pub fn new(mesh: &Mesh, q: &[f64]) -> Self {
-        let strains = at_locations(mesh, q, |loc, delta| loc.strains(delta));
+        let strains = axisymmetric_strains(mesh, q);
         let stress = stresses(mesh, &strains);
-        let geometric = geometric(&strains, &stress);
+        let geometric = geometric(mesh, q, &stress);
         Self {
             strains,
             stress,
@@ -495,15 +498,15 @@ impl AxisymmetricState {
     /// stresses of a linear solve).
     pub fn linearised(mesh: &Mesh, q: &[f64]) -> Self {
         let zero = vec![0.0; q.len()];
-        let reference = Self::new(mesh, &zero);
+        let reference = axisymmetric_strains(mesh, &zero);
         let u = node_displacements(mesh, q);
-        let linear: Vec<StrainValues> = mesh
+        let linear: Vec<StrainFirst> = mesh
             .scheme
             .locations
             .iter()
-            .zip(&reference.strains)
+            .zip(&reference)
             .map(|(loc, at_x)| {
-                let mut sv = at_x.clone();
+                let mut sv = *at_x;
                 for s in 0..sv.count {
                     let mut e = 0.0;
                     for (k, kin) in loc.kinematics.iter().enumerate() {
@@ -518,9 +521,9 @@ impl AxisymmetricState {
             })
             .collect();
         let stress = stresses(mesh, &linear);
-        let geometric = geometric(&reference.strains, &stress);
+        let geometric = geometric(mesh, &zero, &stress);
         Self {
-            strains: reference.strains,
+            strains: reference,
             stress,
             geometric,
         }
@@ -637,7 +640,7 @@ fn location_symbols(mesh: &Mesh, loc: &Location, symbols: &Symbols, base: usize)
 pub fn location_rows(
     mesh: &Mesh,
     loc: &Location,
-    sv: &StrainValues,
+    sv: &StrainFirst,
     symbols: &Symbols,
 ) -> (Vec<[Row; 3]>, [Row; 2]) {
     let base = location_base(loc);
@@ -725,7 +728,10 @@ pub fn harmonic_stiffness(
         rows.push(r);
     }
     // Elastic part: the corners of each node into one local Hermitian block (the
-    // upper triangle, split into real and imaginary parts), then into the band.
+    // upper triangle, split into real and imaginary parts), then into the band. At
+    // harmonic 0 every symbol and phase is real (`circumferential`), and so is the
+    // block: its imaginary half is not computed.
+    let real = nn == 0;
     for group in scheme.node_corners() {
         let base = group
             .iter()
@@ -765,13 +771,23 @@ pub fn harmonic_stiffness(
                     if c != 0.0 {
                         for w in 0..width {
                             y_re[w] += g_re[b][w] * c;
-                            y_im[w] += g_im[b][w] * c;
+                        }
+                        if !real {
+                            for w in 0..width {
+                                y_im[w] += g_im[b][w] * c;
+                            }
                         }
                     }
                 }
                 for p in 0..width {
                     let (xr, xi) = (g_re[a][p], -g_im[a][p]);
                     if xr == 0.0 && xi == 0.0 {
+                        continue;
+                    }
+                    if real {
+                        for q in p..width {
+                            acc_re[p][q] += xr * y_re[q];
+                        }
                         continue;
                     }
                     for q in p..width {
@@ -865,12 +881,13 @@ pub fn circulant_blocks(mesh: &Mesh, state: &AxisymmetricState, n_dof: usize) ->
         }
     }
     // Geometric part.
-    for ((loc, sv), (real, sigma)) in scheme
+    for ((loc, h), real) in scheme
         .locations
         .iter()
-        .zip(&state.strains)
-        .zip(scheme.real.iter().zip(&state.stress))
+        .zip(&state.geometric)
+        .zip(&scheme.real)
     {
+        let Some(h) = h else { continue };
         let nk = loc.kinematics.len();
         // Columns of each kinematic component: (offset, unknown, value).
         let mut cols: Vec<Vec<(i64, usize, f64)>> = vec![Vec::new(); 3 * nk];
@@ -892,20 +909,15 @@ pub fn circulant_blocks(mesh: &Mesh, state: &AxisymmetricState, n_dof: usize) ->
                 }
             }
         }
-        for s in 0..sv.count {
-            if sigma[s] == 0.0 {
-                continue;
-            }
-            for a in 0..3 * nk {
-                for b in 0..3 * nk {
-                    let h = sv.hess[s][a * 12 + b] * sigma[s];
-                    if h == 0.0 {
-                        continue;
-                    }
-                    for &(o1, p, x) in &cols[a] {
-                        for &(o2, q, y) in &cols[b] {
-                            add(o1, p, o2, q, h * x * y);
-                        }
+        for a in 0..3 * nk {
+            for b in 0..3 * nk {
+                let h = h[a * 12 + b];
+                if h == 0.0 {
+                    continue;
+                }
+                for &(o1, p, x) in &cols[a] {
+                    for &(o2, q, y) in &cols[b] {
+                        add(o1, p, o2, q, h * x * y);
                     }
                 }
             }

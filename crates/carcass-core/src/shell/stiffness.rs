@@ -112,7 +112,7 @@ impl Operator {
         use std::mem::size_of;
         let st = &self.state;
         let boxes = st.geometric.iter().filter(|g| g.is_some()).count();
-        st.strains.capacity() * size_of::<super::strain::StrainValues>()
+        st.strains.capacity() * size_of::<super::strain::StrainFirst>()
             + st.stress.capacity() * size_of::<[f64; 2]>()
             + st.geometric.capacity() * size_of::<Option<Box<[f64; 144]>>>()
             + boxes * size_of::<[f64; 144]>()
