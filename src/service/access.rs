@@ -22,7 +22,7 @@ use super::store::{KeyRecord, KeyStore};
 use super::AppState;
 use axum::extract::{FromRequestParts, MatchedPath, Request, State};
 use axum::http::request::Parts;
-use axum::http::{header, Method};
+use axum::http::{header, HeaderValue, Method};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use sha2::{Digest, Sha256};
@@ -355,7 +355,18 @@ pub async fn authorize(State(state): State<AppState>, mut req: Request, next: Ne
             req.extensions_mut().insert(caller);
             (id, next.run(req).await)
         }
-        Err((id, e)) => (id, e.into_response()),
+        Err((id, e)) => {
+            let mut response = e.into_response();
+            if carries_body(&req) {
+                // Refused before its body is read, as a 413 or a 415 is: this
+                // connection cannot carry another request, and a client's pool must
+                // not reuse it as the server closes it (RFC 9112, section 9.6).
+                response
+                    .headers_mut()
+                    .insert(header::CONNECTION, HeaderValue::from_static("close"));
+            }
+            (id, response)
+        }
     };
     if is_write(&method, &route) {
         tracing::info!(
@@ -368,6 +379,14 @@ pub async fn authorize(State(state): State<AppState>, mut req: Request, next: Ne
         );
     }
     response
+}
+
+/// Whether a request says a body follows its head (RFC 9112, section 6.3).
+fn carries_body(req: &Request) -> bool {
+    let h = req.headers();
+    h.contains_key(header::TRANSFER_ENCODING)
+        || h.get(header::CONTENT_LENGTH)
+            .is_some_and(|v| v.as_bytes() != b"0")
 }
 
 /// The caller of a request with keys on, or the refusal (with the key's id, when known).

@@ -131,6 +131,15 @@ async fn keys_scopes_and_each_keys_own_jobs() {
         r.headers()["www-authenticate"].to_str().unwrap(),
         "Bearer realm=\"carcass\""
     );
+    // Without a body the connection is fit for the next request ...
+    assert_eq!(r.headers().get("connection"), None);
+    problem(r, StatusCode::UNAUTHORIZED, "unauthorized").await;
+    // ... with one, refused unread, it is not: the server says it closes it.
+    let r = s.post("/v1/tires", &json!({"name": "unread"})).await;
+    assert_eq!(
+        r.headers().get("connection").map(|v| v.as_bytes()),
+        Some(&b"close"[..])
+    );
     problem(r, StatusCode::UNAUTHORIZED, "unauthorized").await;
     problem(
         get_as(&s, "/v1/tires", "carcass_0123").await,
@@ -366,6 +375,13 @@ async fn failed_authentications_are_rate_limited_per_address() {
         )
         .await;
     }
+    // A write refused here is refused before its body is read: the connection closes.
+    let r = post_as(&s, "/v1/tires", &json!({"name": "unread"}), "carcass_03").await;
+    assert_eq!(
+        r.headers().get("connection").map(|v| v.as_bytes()),
+        Some(&b"close"[..])
+    );
+    problem(r, StatusCode::TOO_MANY_REQUESTS, "rate-limited").await;
     for token in ["carcass_02", good.as_str()] {
         let r = get_as(&s, "/v1/tires", token).await;
         assert_eq!(r.headers()["retry-after"], "1");
