@@ -672,6 +672,10 @@ pub fn harmonic_stiffness(
     let scheme = &mesh.scheme;
     let nn = n as i64;
     let symbols = mesh.circ.symbols(nn);
+    // At harmonic 0 every symbol and phase is real (`circumferential`), and so is
+    // every block below: their imaginary halves, products of exact zeros, are not
+    // computed.
+    let real = nn == 0;
     // Strain rows of every location, and keep the symbols for the geometric part.
     let mut rows: Vec<[Row; 2]> = Vec::with_capacity(scheme.locations.len());
     for (loc, sv) in scheme.locations.iter().zip(&state.strains) {
@@ -699,7 +703,11 @@ pub fn harmonic_stiffness(
                         any = true;
                         let lb = &sym[b / 3][b % 3].vals;
                         for w in 0..width {
-                            t[w] += lb[w] * hab;
+                            if real {
+                                t[w].re += lb[w].re * hab;
+                            } else {
+                                t[w] += lb[w] * hab;
+                            }
                         }
                     }
                 }
@@ -713,7 +721,11 @@ pub fn harmonic_stiffness(
                     }
                     let lp = la[p].conj();
                     for q in 0..width {
-                        acc[p][q] += lp * t[q];
+                        if real {
+                            acc[p][q].re += lp.re * t[q].re;
+                        } else {
+                            acc[p][q] += lp * t[q];
+                        }
                     }
                 }
             }
@@ -728,10 +740,7 @@ pub fn harmonic_stiffness(
         rows.push(r);
     }
     // Elastic part: the corners of each node into one local Hermitian block (the
-    // upper triangle, split into real and imaginary parts), then into the band. At
-    // harmonic 0 every symbol and phase is real (`circumferential`), and so is the
-    // block: its imaginary half is not computed.
-    let real = nn == 0;
+    // upper triangle, split into real and imaginary parts), then into the band.
     for group in scheme.node_corners() {
         let base = group
             .iter()
