@@ -27,23 +27,42 @@ pub fn position(mesh: &Mesh, q: &[f64], j: usize, i: usize) -> Vector3<f64> {
     station_frame(mesh, j) * (Vector3::new(node.r, 0.0, node.z) + u)
 }
 
+/// Deformed global positions of every node of the full-grid field `q`, station
+/// by station: node `i` of station `j` at `j n_phi + i`.
+fn positions(mesh: &Mesh, q: &[f64]) -> Vec<Vector3<f64>> {
+    let (n_xi, n_phi) = (mesh.grid.n_xi, mesh.grid.n_phi);
+    (0..n_xi)
+        .flat_map(|j| (0..n_phi).map(move |i| position(mesh, q, j, i)))
+        .collect()
+}
+
 /// Net force and moment about the origin of the nodal forces `f` (full grid,
 /// per-station unknowns) acting on the deformed field `q`, restricted to the
 /// per-station unknowns for which `mask` holds.
 pub fn wrench(mesh: &Mesh, q: &[f64], f: &[f64], mask: &dyn Fn(usize) -> bool) -> Wrench {
+    wrench_at(mesh, &positions(mesh, q), f, mask)
+}
+
+/// [`wrench`] with the deformed positions `x` of [`positions`] given.
+fn wrench_at(mesh: &Mesh, x: &[Vector3<f64>], f: &[f64], mask: &dyn Fn(usize) -> bool) -> Wrench {
     let (n_xi, nd, n_phi) = (mesh.grid.n_xi, mesh.n_dof(), mesh.grid.n_phi);
+    // The nodes with an unknown in the mask, and which of their three.
+    let nodes: Vec<(usize, [bool; 3])> = (0..n_phi)
+        .map(|i| (i, [0, 1, 2].map(|c| mask(dof(i, c)))))
+        .filter(|(_, m)| m.iter().any(|b| *b))
+        .collect();
     let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
     for j in 0..n_xi {
         let e = station_frame(mesh, j);
-        for i in 0..n_phi {
+        for &(i, m) in &nodes {
             let k = j * nd + dof(i, 0);
-            let local = Vector3::from_fn(|c, _| if mask(dof(i, c)) { f[k + c] } else { 0.0 });
+            let local = Vector3::from_fn(|c, _| if m[c] { f[k + c] } else { 0.0 });
             if local == Vector3::zeros() {
                 continue;
             }
             let fg = e * mesh.frames[i] * local;
             force += fg;
-            moment += position(mesh, q, j, i).cross(&fg);
+            moment += x[j * n_phi + i].cross(&fg);
         }
         for rot in [ROT_START, rot_end(n_phi)] {
             if mask(rot) && f[j * nd + rot] != 0.0 {
@@ -66,9 +85,10 @@ pub fn equilibrium(mesh: &Mesh, q: &[f64], applied: &[f64], reactions: &[f64]) -
     let end =
         |p: usize| p == rot_end(n_phi) || (dof(n_phi - 1, 0)..=dof(n_phi - 1, 2)).contains(&p);
     let all = |_: usize| true;
-    let a = wrench(mesh, q, applied, &all);
-    let s = wrench(mesh, q, reactions, &start);
-    let e = wrench(mesh, q, reactions, &end);
+    let x = positions(mesh, q);
+    let a = wrench_at(mesh, &x, applied, &all);
+    let s = wrench_at(mesh, &x, reactions, &start);
+    let e = wrench_at(mesh, &x, reactions, &end);
     let net_f: Vec<f64> = (0..3)
         .map(|k| a.force[k] + s.force[k] + e.force[k])
         .collect();
@@ -76,10 +96,7 @@ pub fn equilibrium(mesh: &Mesh, q: &[f64], applied: &[f64], reactions: &[f64]) -
         .map(|k| a.moment[k] + s.moment[k] + e.moment[k])
         .collect();
     let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let arm = (0..mesh.grid.n_xi)
-        .flat_map(|j| (0..n_phi).map(move |i| (j, i)))
-        .map(|(j, i)| position(mesh, q, j, i).norm())
-        .fold(0.0, f64::max);
+    let arm = x.iter().map(|p| p.norm()).fold(0.0, f64::max);
     // Gross load: every nodal force's magnitude, applied and reacted.
     let nd = mesh.n_dof();
     let translational = |p: usize| p != ROT_START && p != rot_end(n_phi);
