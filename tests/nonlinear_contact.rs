@@ -427,8 +427,9 @@ fn the_loaded_profile_sits_on_the_road_and_is_symmetric() {
 /// (the fallback where the reduced tangent is not positive definite, and the
 /// reference) solves every step's system `[K A^T; A 0]` with pivoting and never
 /// borders. Both settle to the same states, on the grid of the memory bound's test:
-/// the load, the deflection and the stiffness within 1e-9 (measured: the loads at
-/// most 3e-15 apart, the stiffnesses 8e-11 at 0.9 in) and every contact force
+/// the load, the deflection and the stiffness within 1e-9 (measured, with the
+/// reduced tangent factorized in single precision: the loads at most 6.2e-12
+/// apart, the stiffnesses 3.2e-10, both at 0.9 in) and every contact force
 /// within 1e-6 of the largest.
 /// (In debug builds every reduced solve is also checked against the system it
 /// solved, bordered or not.)

@@ -281,8 +281,8 @@ impl Grid {
     ///   (`shell::field::StationMatrix`), and the tangent's reduced lower triangle
     ///   with its pattern and the order of its entries;
     /// - the **Cholesky factor** of the reduced tangent in the grid's
-    ///   nested-dissection order, its entries bounded from the order alone
-    ///   ([`crate::solve::ordering::fill_bound`]);
+    ///   nested-dissection order, in single precision, its entries bounded from
+    ///   the order alone ([`crate::solve::ordering::fill_bound`]);
     /// - **grid vectors**: [`ROAD_VECTORS`] of `N` (the table of settled states and
     ///   their rates, Newton's residuals, steps and forces) and the answer's node
     ///   fields on every station.
@@ -298,8 +298,10 @@ impl Grid {
         let n = self.dofs().saturating_mul(self.stations());
         let kb = HALF_BANDWIDTH as u64;
         let band = product(&[n, 5, 2 * kb + 1]);
+        // Single precision (`nonlinear::contact`), and its scaling: a number a row.
         let fill = crate::solve::ordering::fill_bound(self.n_phi, self.n_xi, self.dofs() as usize)
-            .saturating_mul(8);
+            .saturating_mul(4)
+            .saturating_add(n.saturating_mul(8));
         sum(&[
             FIXED_BYTES,
             // The nonlinear inflation, and the road's mesh.

@@ -42,7 +42,10 @@
 //! rest is the tangent on the remaining unknowns, symmetric and positive definite
 //! at a stable state, factorized by faer's sparse Cholesky in the grid's
 //! nested-dissection order ([`LinearSolver::Reduced`], the default; see
-//! [`crate::solve::ordering`]). The deflection enters linearly, so a
+//! [`crate::solve::ordering`]), in single precision ([`FACTOR_PRECISION`]: a
+//! Newton step's residual and gaps are computed in double precision, which is
+//! what the answer is held to, and a step's solve is no more accurate than its
+//! tangent is current anyway). The deflection enters linearly, so a
 //! given load costs one more back-substitution. Where Cholesky finds the tangent not
 //! positive definite, the saddle-point system itself is solved by sparse LU with
 //! partial pivoting ([`LinearSolver::SaddlePoint`], [`crate::solve::lu`]). Either matrix keeps one pattern for
@@ -95,7 +98,7 @@ use crate::shell::field::{self, StationMatrix};
 use crate::shell::{dof, Mesh, HALF_BANDWIDTH};
 use crate::solution::{Equilibrium, Wrench};
 use crate::solve::lu::{self, SymbolicLu};
-use crate::solve::ordering::{self, Cholesky};
+use crate::solve::ordering::{self, Cholesky, Precision};
 use crate::solve::{fixed_dofs, rigid};
 use crate::tire::{Loads, Tire};
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
@@ -126,6 +129,19 @@ pub const MAX_BORDER: usize = 96;
 /// Most trial steps on one factorization to find the active set of its
 /// linearised problem.
 const MAX_INNER: usize = 8;
+
+/// The arithmetic of the reduced tangent's factorization: single precision on
+/// the tangent scaled to a unit diagonal ([`Precision::Single`]). Newton's steps
+/// need no more: a chord step's own tangent is a step or more old, which its
+/// solve's error (about 2e-6 of the right-hand side, measured at every table
+/// state at 61 x 180: one step of refinement then leaves 1e-10, two 1e-13) adds
+/// to at that size, and the answer is held to the residual and the gaps, computed
+/// in double precision. The rates, which the stiffness is, are solved on the
+/// tangent itself by conjugate gradients preconditioned with the factorization,
+/// to [`RATE_TOLERANCE`]. At 61 x 180 a factorization took 222 ms against 385
+/// ms in double precision, a back-substitution 15 against 26 ms, and the factor
+/// holds half the bytes.
+const FACTOR_PRECISION: Precision = Precision::Single;
 
 /// Relative residual to which the rates of a settled state are solved.
 const RATE_TOLERANCE: f64 = 1e-10;
@@ -1134,7 +1150,7 @@ impl NonlinearRoad {
             let llt = {
                 let mat = self.reduced_matrix(k, active)?;
                 let symbolic = self.symbolic_llt.as_ref().expect("built with the road");
-                Cholesky::new(symbolic, mat.as_ref())?
+                Cholesky::new(symbolic, mat.as_ref(), FACTOR_PRECISION)?
             };
             if let Some(llt) = llt {
                 return Ok(Factor::Reduced(ReducedFactor {
@@ -1499,8 +1515,13 @@ impl NonlinearRoad {
     /// One Newton step of the reduced system from state `s` (residual `r0`
     /// without the road): the prescribed normal displacements of the active
     /// candidates are `b - delta` (`b_k = R_f - x_k(q)`), the rest linear in the
-    /// deflection, `dq' = z0 + v_b + delta (z1 - v_1)`; the multipliers are the
-    /// reactions of the prescribed unknowns, and a given load fixes `delta`.
+    /// deflection's change `d = delta - delta_s` from the state's own,
+    /// `dq' = z0 + v_b + d (z1 - v_1)` with `v_b` the prescribed `b - delta_s`;
+    /// the multipliers are the reactions of the prescribed unknowns, and a given
+    /// load fixes `d`. Both parts are of the step's size near a solution (the
+    /// whole deflection's column, `delta (z1 - v1)`, would cancel against the
+    /// rest to it), so a solve's relative error, single precision's included,
+    /// stays relative to the step.
     /// The deflection's column (`z1`, and `K' (z1 - v1)`) is solved on the first
     /// step for an active set and kept with `f` for the steps after it.
     fn reduced_step(
@@ -1513,7 +1534,7 @@ impl NonlinearRoad {
     ) {
         let n = self.q0.len();
         let active = f.solves_for().to_vec();
-        let (vb, v1) = self.prescribed(&active, |kk| self.free_radius - self.x(&s.q, kk));
+        let (vb, v1) = self.prescribed(&active, |kk| self.free_radius - s.delta - self.x(&s.q, kk));
         let mut r0t = r0.to_vec();
         self.turn(&mut r0t);
         let kb = self.turned_product(k, &vb);
@@ -1526,7 +1547,7 @@ impl NonlinearRoad {
         let given = cols.clone();
         let _parts = self.reduced_solve(f, &mut cols);
         #[cfg(debug_assertions)]
-        self.check_solved(k, &active, &given, &cols, &_parts);
+        self.check_solved(k, &active, &given, &cols, &_parts, f.llt.precision());
         if !kept {
             let step: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
             let reaction = self.turned_product(k, &step);
@@ -1543,10 +1564,10 @@ impl NonlinearRoad {
         } = f.slope.as_ref().expect("solved above");
         let base: Vec<f64> = (0..n).map(|g| cols[0][g] + vb[g]).collect();
         let kbase = self.turned_product(k, &base);
-        // lambda_k(delta) = -(r0' + K' dq')_{k0} = -(c0_k + delta c1_k).
+        // lambda_k(d) = -(r0' + K' dq')_{k0} = -(c0_k + d c1_k).
         let c0: Vec<f64> = (0..n).map(|g| r0t[g] + kbase[g]).collect();
-        let delta = match drive {
-            Drive::Deflection(d) => d,
+        let change = match drive {
+            Drive::Deflection(d) => d - s.delta,
             Drive::Load(f) => {
                 let (mut a, mut b) = (0.0, 0.0);
                 for (kk, on) in active.iter().enumerate() {
@@ -1559,23 +1580,24 @@ impl NonlinearRoad {
                 -(f + a) / b
             }
         };
-        let mut dq: Vec<f64> = (0..n).map(|g| base[g] + delta * slope[g]).collect();
+        let mut dq: Vec<f64> = (0..n).map(|g| base[g] + change * slope[g]).collect();
         self.unturn(&mut dq);
         for (x, d) in s.q.iter_mut().zip(&dq) {
             *x += d;
         }
         for (kk, on) in active.iter().enumerate() {
             let g = self.index(kk, 0);
-            s.lambda[kk] = if *on { -(c0[g] + delta * c1[g]) } else { 0.0 };
+            s.lambda[kk] = if *on { -(c0[g] + change * c1[g]) } else { 0.0 };
         }
-        s.delta = delta;
+        s.delta += change;
         s.load = s.lambda.iter().sum();
     }
 
     /// In debug builds (every test), that a reduced solve for `active`, on its
     /// factorization or through a border, solved the system of the factorized
     /// tangent `k`: the free unknowns' equations hold to near round-off of the
-    /// right-hand side (largest entries), and the prescribed unknowns are zero.
+    /// right-hand side (largest entries) in the factor's `precision`, and the
+    /// prescribed unknowns are zero.
     /// Beside that, the round-off of a backward-stable solve, `1e-12 |K'| parts`
     /// (`parts` from [`Self::reduced_solve`]: the solution, or through a border the
     /// parts it is the difference of; `|K'| <= 3 |K|` in the max-row-sum norm, the
@@ -1589,9 +1611,19 @@ impl NonlinearRoad {
         given: &[Vec<f64>],
         solved: &[Vec<f64>],
         parts: &[f64],
+        precision: Precision,
     ) {
         let free = self.free(active);
         let norm = 3.0 * k.max_row_sum();
+        // A single-precision factor (`FACTOR_PRECISION`) solves to its own
+        // round-off (2^-24 = 6e-8) of the scaled tangent: measured over the 1056
+        // solves of `tests/nonlinear_contact.rs`, at most 1.1e-5 of the right-hand
+        // side and 6.1e-8 of `|K'| parts`. A border's algebra gone wrong leaves
+        // errors of the right-hand side's own size.
+        let (relative, round_off) = match precision {
+            Precision::Double => (1e-10, 1e-12),
+            Precision::Single => (1e-4, 1e-6),
+        };
         for ((h, z), part) in given.iter().zip(solved).zip(parts) {
             let kz = self.turned_product(k, z);
             let (mut err, mut scale) = (0.0f64, 0.0f64);
@@ -1603,10 +1635,10 @@ impl NonlinearRoad {
                     assert_eq!(z[g], 0.0, "a prescribed unknown moved");
                 }
             }
-            // Measured on the tests' roads: at most 5e-14 of the right-hand side,
-            // bordered or not.
+            // In double precision, measured on the tests' roads: at most 5e-14 of
+            // the right-hand side, bordered or not.
             assert!(
-                err <= 1e-10 * scale + 1e-12 * norm * part,
+                err <= relative * scale + round_off * norm * part,
                 "a reduced solve left a residual of {err:e} against {scale:e} \
                  (of parts {part:e} through a tangent of norm {norm:e})"
             );
@@ -1974,12 +2006,16 @@ impl NonlinearRoad {
             None => {
                 drop((f, factored));
                 match self.factor(&k, &active, drive)? {
-                    Factor::Reduced(fresh) => {
-                        let mut cols = vec![b];
-                        self.reduced_solve(&fresh, &mut cols);
-                        let z = cols.pop().expect("one column");
-                        (z, keep.then(|| (fresh, k.clone())))
-                    }
+                    // Refined on `k`: the factorization may be approximate
+                    // ([`FACTOR_PRECISION`]).
+                    Factor::Reduced(fresh) => match self.refined_solve(&fresh, &k, &b) {
+                        Some(z) => (z, keep.then(|| (fresh, k.clone()))),
+                        None => {
+                            return Err(CoreError::Factorization(
+                                "the contact system's rate did not converge on its own tangent's factorization".into(),
+                            ))
+                        }
+                    },
                     // A factorization of `k` itself, where its Cholesky failed.
                     Factor::SaddlePoint { lu, symbolic, .. } => {
                         return Ok((self.saddle_rate(&lu, &symbolic, drive)?, None))

@@ -12,6 +12,9 @@
 //! direction gives the smaller band, down to parts of a few dozen unknowns. The
 //! ring of stations is first cut twice, at opposite stations, into two chains.
 //!
+//! The factor is computed in double precision, or in single precision on the
+//! matrix scaled to a unit diagonal ([`Precision`]), for solvers that refine.
+//!
 //! Knowing the grid, this order needs no graph search. On the loaded tire's
 //! 61 x 180 reduced tangent its factor holds 12.4 million entries against 15.6
 //! million in faer's default order (approximate minimum degree), and factorizes in
@@ -212,62 +215,160 @@ pub fn symbolic_cholesky(
     .map_err(|e| CoreError::Factorization(format!("symbolic Cholesky: {e:?}")))
 }
 
+/// The arithmetic a numeric factor is computed and stored in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// `f64`: a solve is backward stable to double-precision round-off.
+    Double,
+    /// `f32` on the matrix scaled to a unit diagonal (`D A D`, `D = diag(A)^-1/2`,
+    /// which leaves the factorization's order and pivots' signs alone): half the
+    /// memory and the memory traffic, about 0.6 of the time. A solve is then an
+    /// approximation, backward stable to single-precision round-off of the scaled
+    /// matrix, that iterative refinement in `f64` (or conjugate gradients
+    /// preconditioned with it) makes exact (Higham, Accuracy and Stability of
+    /// Numerical Algorithms, 2nd ed., ch. 12; Carson & Higham, SIAM J. Sci.
+    /// Comput. 40 (2018) A817).
+    Single,
+}
+
 /// A numeric sparse Cholesky factorization on a shared symbolic one.
 #[derive(Debug, Clone)]
 pub struct Cholesky {
     symbolic: Arc<SymbolicCholesky<usize>>,
-    values: Vec<f64>,
+    values: Values,
+}
+
+#[derive(Debug, Clone)]
+enum Values {
+    Double(Vec<f64>),
+    /// The factor of `D A D`, and `D`.
+    Single {
+        values: Vec<f32>,
+        scale: Vec<f64>,
+    },
 }
 
 impl Cholesky {
     /// Factorizes `matrix` (lower triangle, of the symbolic factorization's
-    /// pattern); `None` where it is not numerically positive definite.
+    /// pattern) in `precision`; `None` where it is not numerically positive
+    /// definite (in single precision also where a diagonal entry is not positive,
+    /// or a scaled entry does not fit in `f32`).
     pub fn new(
         symbolic: &Arc<SymbolicCholesky<usize>>,
         matrix: SparseColMatRef<'_, usize, f64>,
+        precision: Precision,
     ) -> Result<Option<Self>> {
-        let mut values = Vec::new();
-        values.try_reserve_exact(symbolic.len_val()).map_err(|_| {
-            CoreError::Factorization("out of memory for the Cholesky factor".into())
-        })?;
-        values.resize(symbolic.len_val(), 0.0);
-        let par = Par::Seq;
-        let mut scratch =
-            MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
-        let done = symbolic.factorize_numeric_llt(
-            &mut values,
-            matrix,
-            Side::Lower,
-            LltRegularization::default(),
-            par,
-            MemStack::new(&mut scratch),
-            Default::default(),
-        );
-        Ok(done.is_ok().then(|| Self {
+        let values = match precision {
+            Precision::Double => factorize(symbolic, matrix)?.map(Values::Double),
+            Precision::Single => {
+                let n = matrix.ncols();
+                let mut scale = vec![0.0; n];
+                for (c, d) in scale.iter_mut().enumerate() {
+                    let diagonal = matrix
+                        .row_idx_of_col(c)
+                        .zip(matrix.val_of_col(c))
+                        .find(|(r, _)| *r == c)
+                        .map_or(0.0, |(_, v)| *v);
+                    if !(diagonal > 0.0 && diagonal.is_finite()) {
+                        return Ok(None);
+                    }
+                    *d = 1.0 / diagonal.sqrt();
+                }
+                let mut scaled = Vec::with_capacity(matrix.compute_nnz());
+                for c in 0..n {
+                    for (r, v) in matrix.row_idx_of_col(c).zip(matrix.val_of_col(c)) {
+                        let x = (v * scale[r] * scale[c]) as f32;
+                        if !x.is_finite() {
+                            return Ok(None);
+                        }
+                        scaled.push(x);
+                    }
+                }
+                let single = SparseColMatRef::new(matrix.symbolic(), &scaled);
+                factorize(symbolic, single)?.map(|values| Values::Single { values, scale })
+            }
+        };
+        Ok(values.map(|values| Self {
             symbolic: symbolic.clone(),
             values,
         }))
     }
 
-    /// Solves `A x = b` in place for every column of `rhs`.
-    pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
-        let par = Par::Seq;
-        let mut scratch = MemBuffer::new(
-            self.symbolic
-                .solve_in_place_scratch::<f64>(rhs.ncols(), par),
-        );
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            rhs,
-            par,
-            MemStack::new(&mut scratch),
-        );
+    /// The arithmetic of the factor.
+    pub fn precision(&self) -> Precision {
+        match self.values {
+            Values::Double(_) => Precision::Double,
+            Values::Single { .. } => Precision::Single,
+        }
     }
 
-    /// Bytes of the numeric factor.
-    pub fn bytes(&self) -> usize {
-        self.values.len() * 8
+    /// Solves `A x = b` in place for every column of `rhs`: to round-off in
+    /// double precision, approximately in single ([`Precision::Single`]).
+    pub fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
+        match &self.values {
+            Values::Double(values) => solve(&self.symbolic, values, rhs),
+            Values::Single { values, scale } => {
+                let mut single = faer::Mat::<f32>::from_fn(rhs.nrows(), rhs.ncols(), |r, c| {
+                    (rhs[(r, c)] * scale[r]) as f32
+                });
+                solve(&self.symbolic, values, single.as_mut());
+                for c in 0..rhs.ncols() {
+                    for (r, d) in scale.iter().enumerate() {
+                        rhs[(r, c)] = f64::from(single[(r, c)]) * d;
+                    }
+                }
+            }
+        }
     }
+
+    /// Bytes of the numeric factor (and its scaling).
+    pub fn bytes(&self) -> usize {
+        match &self.values {
+            Values::Double(values) => values.len() * 8,
+            Values::Single { values, scale } => values.len() * 4 + scale.len() * 8,
+        }
+    }
+}
+
+/// The numeric factor of `matrix` on `symbolic`, `None` where it is not
+/// numerically positive definite.
+fn factorize<T: faer::traits::ComplexField>(
+    symbolic: &SymbolicCholesky<usize>,
+    matrix: SparseColMatRef<'_, usize, T>,
+) -> Result<Option<Vec<T>>> {
+    let mut values = Vec::new();
+    values
+        .try_reserve_exact(symbolic.len_val())
+        .map_err(|_| CoreError::Factorization("out of memory for the Cholesky factor".into()))?;
+    values.resize(symbolic.len_val(), T::zero_impl());
+    let par = Par::Seq;
+    let mut scratch =
+        MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<T>(par, Default::default()));
+    let done = symbolic.factorize_numeric_llt(
+        &mut values,
+        matrix,
+        Side::Lower,
+        LltRegularization::default(),
+        par,
+        MemStack::new(&mut scratch),
+        Default::default(),
+    );
+    Ok(done.is_ok().then_some(values))
+}
+
+fn solve<T: faer::traits::ComplexField>(
+    symbolic: &SymbolicCholesky<usize>,
+    values: &[T],
+    rhs: MatMut<'_, T>,
+) {
+    let par = Par::Seq;
+    let mut scratch = MemBuffer::new(symbolic.solve_in_place_scratch::<T>(rhs.ncols(), par));
+    LltRef::new(symbolic, values).solve_in_place_with_conj(
+        Conj::No,
+        rhs,
+        par,
+        MemStack::new(&mut scratch),
+    );
 }
 
 #[cfg(test)]
@@ -307,6 +408,20 @@ mod tests {
         SparseColMat::try_new_from_triplets(n_xi * nd, n_xi * nd, &t).unwrap()
     }
 
+    /// `A x` for `A` given by its lower triangle.
+    fn symmetric_product(a: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+        let mut b = vec![0.0; a.nrows()];
+        for col in 0..a.ncols() {
+            for (row, v) in a.row_idx_of_col(col).zip(a.val_of_col(col)) {
+                b[row] += v * x[col];
+                if row != col {
+                    b[col] += v * x[row];
+                }
+            }
+        }
+        b
+    }
+
     /// The order is a permutation of every unknown, on grids with and without
     /// the first cut of the ring and with parts of every shape.
     #[test]
@@ -336,21 +451,13 @@ mod tests {
         let a = grid_matrix(n_phi, n_xi);
         let n = a.nrows();
         let symbolic = symbolic_cholesky(a.symbolic(), n_phi, n_xi, nd).unwrap();
-        let llt = Cholesky::new(&symbolic, a.as_ref())
+        let llt = Cholesky::new(&symbolic, a.as_ref(), Precision::Double)
             .unwrap()
             .expect("positive definite");
         let x: Vec<f64> = (0..n)
             .map(|g| ((g * 37) % 101) as f64 / 50.0 - 1.0)
             .collect();
-        let mut b = vec![0.0; n];
-        for col in 0..n {
-            for (row, v) in a.row_idx_of_col(col).zip(a.val_of_col(col)) {
-                b[row] += v * x[col];
-                if row != col {
-                    b[col] += v * x[row];
-                }
-            }
-        }
+        let b = symmetric_product(&a, &x);
         let mut rhs = faer::Mat::from_fn(n, 1, |g, _| b[g]);
         llt.solve_in_place(rhs.as_mut());
         let err = (0..n)
@@ -359,11 +466,69 @@ mod tests {
         assert!(err < 1e-12, "largest error {err:e}");
     }
 
+    /// In single precision the factor of the matrix scaled to a unit diagonal
+    /// solves to single-precision round-off, and iterative refinement in double
+    /// precision (Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed.,
+    /// sec. 12.1: each step contracts the error by about `cond * u_single`) reaches
+    /// double-precision round-off in a few steps; the same on the matrix with its
+    /// unknowns in units six orders of magnitude apart, which the scaling undoes.
+    #[test]
+    fn a_single_precision_factor_refines_to_double_precision_round_off() {
+        let (n_phi, n_xi) = (11, 24);
+        let nd = 3 * n_phi + 2;
+        let base = grid_matrix(n_phi, n_xi);
+        let n = base.nrows();
+        let units: Vec<f64> = (0..n).map(|g| 10f64.powi((g % 3) as i32 * 3 - 3)).collect();
+        let scaled = {
+            let mut t = Vec::new();
+            for col in 0..n {
+                for (row, v) in base.row_idx_of_col(col).zip(base.val_of_col(col)) {
+                    t.push(Triplet::new(row, col, v * units[row] * units[col]));
+                }
+            }
+            SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+        };
+        for a in [&base, &scaled] {
+            let symbolic = symbolic_cholesky(a.symbolic(), n_phi, n_xi, nd).unwrap();
+            let llt = Cholesky::new(&symbolic, a.as_ref(), Precision::Single)
+                .unwrap()
+                .expect("positive definite");
+            assert_eq!(llt.precision(), Precision::Single);
+            let product = |x: &[f64]| symmetric_product(a, x);
+            let x: Vec<f64> = (0..n)
+                .map(|g| (((g * 37) % 101) as f64 / 50.0 - 1.0) / units[g])
+                .collect();
+            let b = product(&x);
+            let norm = |v: &[f64]| v.iter().map(|y| y * y).sum::<f64>().sqrt();
+            let mut z = vec![0.0; n];
+            let mut residuals = Vec::new();
+            for _ in 0..4 {
+                let az = product(&z);
+                let r: Vec<f64> = (0..n).map(|g| b[g] - az[g]).collect();
+                residuals.push(norm(&r) / norm(&b));
+                let mut rhs = faer::Mat::from_fn(n, 1, |g, _| r[g]);
+                llt.solve_in_place(rhs.as_mut());
+                for (g, zg) in z.iter_mut().enumerate() {
+                    *zg += rhs[(g, 0)];
+                }
+            }
+            // The first solve is single precision's, far from double's; each
+            // refinement gains several digits down to double's round-off
+            // (measured, on both matrices: 2.0e-7, 3.6e-14, 2.4e-16).
+            assert!(
+                residuals[1] < 1e-5 && residuals[1] > 1e-12,
+                "single-precision solve: {residuals:?}"
+            );
+            assert!(residuals[3] < 1e-13, "refined: {residuals:?}");
+            assert_eq!(llt.bytes(), symbolic.len_val() * 4 + n * 8);
+        }
+    }
+
     /// [`fill_bound`] covers the factor's entries in this order on every shape,
     /// and within eight times (it counts every enclosing band, not only those a
-    /// part touches): the loaded tire's 61 x 180 (12.4 million entries,
-    /// 99 MB), long meridians with short rings (cut, and too short to be cut),
-    /// long circumferences, and grids between.
+    /// part touches): the loaded tire's 61 x 180 (12.4 million entries, 99 MB
+    /// in double precision, 50 MB in single), long meridians with short rings
+    /// (cut, and too short to be cut), long circumferences, and grids between.
     #[test]
     fn the_fill_bound_covers_this_orders_factor_on_every_shape() {
         let mut rows = Vec::new();
