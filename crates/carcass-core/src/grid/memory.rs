@@ -281,8 +281,9 @@ impl Grid {
     ///   (`shell::field::StationMatrix`), and the tangent's reduced lower triangle
     ///   with its pattern and the order of its entries;
     /// - the **Cholesky factor** of the reduced tangent in the grid's
-    ///   nested-dissection order, in single precision, its entries bounded from
-    ///   the order alone ([`crate::solve::ordering::fill_bound`]);
+    ///   nested-dissection order, in its precision
+    ///   (`nonlinear::contact::FACTOR_PRECISION`), its entries bounded from the
+    ///   order alone ([`crate::solve::ordering::fill_bound`]);
     /// - **grid vectors**: [`ROAD_VECTORS`] of `N` (the table of settled states and
     ///   their rates, Newton's residuals, steps and forces) and the answer's node
     ///   fields on every station.
@@ -298,9 +299,11 @@ impl Grid {
         let n = self.dofs().saturating_mul(self.stations());
         let kb = HALF_BANDWIDTH as u64;
         let band = product(&[n, 5, 2 * kb + 1]);
-        // Single precision (`nonlinear::contact`), and its scaling: a number a row.
+        // In the road's precision, and the scaling of a single-precision factor
+        // (a number a row; counted either way).
+        let precision = crate::nonlinear::contact::FACTOR_PRECISION;
         let fill = crate::solve::ordering::fill_bound(self.n_phi, self.n_xi, self.dofs() as usize)
-            .saturating_mul(4)
+            .saturating_mul(precision.entry_bytes() as u64)
             .saturating_add(n.saturating_mul(8));
         sum(&[
             FIXED_BYTES,

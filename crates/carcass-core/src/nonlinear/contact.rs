@@ -141,7 +141,7 @@ const MAX_INNER: usize = 8;
 /// to [`RATE_TOLERANCE`]. At 61 x 180 a factorization took 222 ms against 385
 /// ms in double precision, a back-substitution 15 against 26 ms, and the factor
 /// holds half the bytes.
-const FACTOR_PRECISION: Precision = Precision::Single;
+pub const FACTOR_PRECISION: Precision = Precision::Single;
 
 /// Relative residual to which the rates of a settled state are solved.
 const RATE_TOLERANCE: f64 = 1e-10;

@@ -55,7 +55,7 @@
 //! grid the same sums are taken in space, station by station.
 
 use super::mesh::Mesh;
-use super::strain::{self, local_frame, Kind, Kinematic, Location, StrainFirst, StrainValues};
+use super::strain::{self, local_frame, Kind, Kinematic, Location, StrainFirst};
 use crate::circumferential::Symbols;
 use crate::solve::band::Band;
 use nalgebra::{Matrix3, Vector3};
@@ -378,38 +378,13 @@ fn axisymmetric_delta(mesh: &Mesh, k: &Kinematic, u: &[Vector3<f64>], q: &[f64])
     v
 }
 
-/// A location's strains and their first derivatives, with or without the second.
-trait Strained {
-    fn count(&self) -> usize;
-    fn values(&self) -> &[f64; 2];
-    fn grad(&self) -> &[[f64; 12]; 2];
-}
-
-/// Both strain records carry the same first-order fields.
-macro_rules! strained {
-    ($($t:ty),*) => {$(
-        impl Strained for $t {
-            fn count(&self) -> usize {
-                self.count
-            }
-            fn values(&self) -> &[f64; 2] {
-                &self.values
-            }
-            fn grad(&self) -> &[[f64; 12]; 2] {
-                &self.grad
-            }
-        }
-    )*};
-}
-strained!(StrainValues, StrainFirst);
-
 /// Corner strains from location strains (with their signs of shift irrelevant on
 /// an axisymmetric state).
-fn corner_vector<S: Strained>(corner: &Corner, strains: &[S]) -> Vec<f64> {
+fn corner_vector(corner: &Corner, strains: &[StrainFirst]) -> Vec<f64> {
     corner
         .strains
         .iter()
-        .map(|s| strains[s.location].values()[s.strain])
+        .map(|s| strains[s.location].values[s.strain])
         .collect()
 }
 
@@ -454,12 +429,7 @@ pub fn axisymmetric_strains(mesh: &Mesh, q: &[f64]) -> Vec<StrainFirst> {
 }
 
 /// `sum_locations sigma_s dE_s/dq` at harmonic 0.
-fn gradient<S: Strained>(
-    mesh: &Mesh,
-    strains: &[S],
-    stress: &[[f64; 2]],
-    n_dof: usize,
-) -> Vec<f64> {
+fn gradient(mesh: &Mesh, strains: &[StrainFirst], stress: &[[f64; 2]], n_dof: usize) -> Vec<f64> {
     let mut g = vec![0.0; n_dof];
     let zero = mesh.circ.symbols(0);
     let mut cols = Vec::new();
@@ -467,10 +437,10 @@ fn gradient<S: Strained>(
         for (k, kin) in loc.kinematics.iter().enumerate() {
             strain::symbol(mesh, kin, &zero, &mut cols);
             for &(d, col) in &cols {
-                for s in 0..sv.count() {
+                for s in 0..sv.count {
                     let mut x = 0.0;
                     for c in 0..3 {
-                        x += sv.grad()[s][3 * k + c] * col[c].re;
+                        x += sv.grad[s][3 * k + c] * col[c].re;
                     }
                     g[d] += sigma[s] * x;
                 }
@@ -557,7 +527,7 @@ impl AxisymmetricState {
 
 /// `sigma[location][strain] = sum_corners w (ABD e)_component`, with `e` from
 /// `values`.
-fn stresses<S: Strained>(mesh: &Mesh, values: &[S]) -> Vec<[f64; 2]> {
+fn stresses(mesh: &Mesh, values: &[StrainFirst]) -> Vec<[f64; 2]> {
     let mut sigma = vec![[0.0; 2]; values.len()];
     for c in &mesh.scheme.corners {
         let e = corner_vector(c, values);

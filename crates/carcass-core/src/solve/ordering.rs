@@ -231,6 +231,16 @@ pub enum Precision {
     Single,
 }
 
+impl Precision {
+    /// Bytes of one entry of a factor (what the memory bounds count).
+    pub fn entry_bytes(self) -> usize {
+        match self {
+            Precision::Double => 8,
+            Precision::Single => 4,
+        }
+    }
+}
+
 /// A numeric sparse Cholesky factorization on a shared symbolic one.
 #[derive(Debug, Clone)]
 pub struct Cholesky {
