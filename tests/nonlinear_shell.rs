@@ -507,3 +507,52 @@ fn the_evaluation_is_the_dense_definition() {
         }
     }
 }
+
+/// The shell's tangent is a Hessian (of the strain energy), so symmetric (Schwarz):
+/// a row of it is the column of the same unknown. The road's steps take their
+/// prescribed part's product and their reactions from a node's rows alone
+/// (`StationMatrix::add_row`, `StationMatrix::row_dot`); both are the full product
+/// `StationMatrix::mul_vec` to round-off, on a wavy state of a 9 x 10 grid.
+#[test]
+fn a_row_of_the_tangent_is_its_column_and_its_product() {
+    let tire = section("\"clamped\"", "\"hinged\"");
+    let mesh = Mesh::new(&tire, Grid::new(9, 10, "g").unwrap()).unwrap();
+    let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
+    let q = wavy(&mesh, 0.05);
+    let k = field::evaluate(&mesh, &q, true).tangent.unwrap();
+    let x = wavy(&mesh, 1.0);
+    let kx = k.mul_vec(&x);
+    let scale = max_abs(kx.iter().copied());
+    for j in 0..n_xi {
+        for p in 0..nd {
+            let row = k.row_dot(j, p, &x);
+            assert!(
+                (row - kx[j * nd + p]).abs() < 1e-12 * scale,
+                "station {j}, unknown {p}: row {row} against product {}",
+                kx[j * nd + p]
+            );
+        }
+    }
+    // Some unknowns (a held bead's) have no stiffness at all: their row and
+    // column are both empty.
+    let mut coupled = 0;
+    for g in (0..n_xi * nd).step_by(7) {
+        let mut e = vec![0.0; n_xi * nd];
+        e[g] = 2.5;
+        let column = k.mul_vec(&e);
+        let mut from_row = vec![0.0; n_xi * nd];
+        k.add_row(g / nd, g % nd, 2.5, &mut from_row);
+        let scale = max_abs(column.iter().copied());
+        coupled += usize::from(scale > 0.0);
+        for (r, (a, b)) in column.iter().zip(&from_row).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "unknown {g}, row {r}: column {a} against row {b}"
+            );
+        }
+    }
+    assert!(
+        coupled > 30,
+        "{coupled} of the unknowns tried have a column"
+    );
+}

@@ -335,9 +335,9 @@ impl Grid {
 /// Full-grid vectors a nonlinear road holds at its peak: room for 40 settled states
 /// of its table with their rates (two vectors each; the build aims for eight steps
 /// and its tables hold five to a dozen), Newton's residuals, steps and forces
-/// (`tests/memory.rs`), and the deflection's step and reaction that a
-/// factorization keeps.
-pub const ROAD_VECTORS: u64 = 98;
+/// (`tests/memory.rs`), and the deflection's step that a factorization keeps
+/// (its reaction is kept at the candidates alone).
+pub const ROAD_VECTORS: u64 = 97;
 
 /// Heap of a contact window of `candidates` nodes on `nodes` meridian nodes of
 /// `grid`: their compliance (a square matrix), the responses of its unit loads (the

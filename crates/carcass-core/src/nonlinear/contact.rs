@@ -491,7 +491,8 @@ struct ReducedFactor {
 }
 
 /// What [`NonlinearRoad::reduced_step`] keeps of its deflection column: for
-/// `active`, the step per unit deflection `z1 - v1` and `K' (z1 - v1)`.
+/// `active`, the step per unit deflection `z1 - v1` and `K' (z1 - v1)` at the
+/// active candidates' normal unknowns (the multipliers' rate), by candidate.
 struct Slope {
     active: Vec<bool>,
     step: Vec<f64>,
@@ -1291,6 +1292,50 @@ impl NonlinearRoad {
         y
     }
 
+    /// `T^T K T w'` for a `w'` that is `value(kk)` at each active candidate's
+    /// normal unknown and zero elsewhere (the prescribed part of a step), from the
+    /// tangent's rows at those nodes alone: by symmetry, `K` times the node's turned
+    /// unit normal is its three rows combined by the normal's components.
+    fn normal_product(
+        &self,
+        k: &StationMatrix,
+        active: &[bool],
+        value: impl Fn(usize) -> f64,
+    ) -> Vec<f64> {
+        let nd = self.mesh.n_dof();
+        let mut y = vec![0.0; self.q0.len()];
+        for (kk, _) in active.iter().enumerate().filter(|(_, on)| **on) {
+            let (j, b, v) = (self.candidates[kk].j, self.index(kk, 0) % nd, value(kk));
+            for (c, a) in self.rows[kk].iter().enumerate() {
+                k.add_row(j, b + c, v * a, &mut y);
+            }
+        }
+        self.turn(&mut y);
+        y
+    }
+
+    /// `(T^T K T w')` at each active candidate's normal unknown, by candidate (zero
+    /// at an inactive one): a prescribed unknown's reaction to `w'`, from the
+    /// tangent's rows at those nodes alone.
+    fn normal_rows(&self, k: &StationMatrix, w: &[f64], active: &[bool]) -> Vec<f64> {
+        let nd = self.mesh.n_dof();
+        let mut x = w.to_vec();
+        self.unturn(&mut x);
+        active
+            .iter()
+            .enumerate()
+            .map(|(kk, on)| match on {
+                true => {
+                    let (j, b) = (self.candidates[kk].j, self.index(kk, 0) % nd);
+                    (0..3)
+                        .map(|c| self.rows[kk][c] * k.row_dot(j, b + c, &x))
+                        .sum()
+                }
+                false => 0.0,
+            })
+            .collect()
+    }
+
     /// The unknowns the reduced system solves for: neither a support's nor an
     /// active candidate's normal unknown (those are prescribed, their rows
     /// decoupled to the identity).
@@ -1471,20 +1516,13 @@ impl NonlinearRoad {
     /// symmetry, the rows of `K` at the (at most three) unknowns that `T e_g`
     /// touches, combined and turned.
     fn turned_column(&self, k: &StationMatrix, g: usize) -> Vec<(usize, f64)> {
-        let (n_xi, nd) = (self.mesh.grid.n_xi, self.mesh.n_dof());
+        let nd = self.mesh.n_dof();
         let mut e = vec![0.0; self.q0.len()];
         e[g] = 1.0;
         self.unturn(&mut e);
         let mut y = vec![0.0; self.q0.len()];
         for (src, &a) in e.iter().enumerate().filter(|(_, a)| **a != 0.0) {
-            let (js, ps) = (src / nd, src % nd);
-            for (d, block) in k.blocks[js].iter().enumerate() {
-                let jj = (js as i64 + d as i64 - 2).rem_euclid(n_xi as i64) as usize;
-                let (lo, row) = block.row(ps);
-                for (c, v) in row.iter().enumerate() {
-                    y[jj * nd + lo + c] += a * v;
-                }
-            }
+            k.add_row(src / nd, src % nd, a, &mut y);
         }
         self.turn(&mut y);
         (0..y.len())
@@ -1537,11 +1575,11 @@ impl NonlinearRoad {
         let (vb, v1) = self.prescribed(&active, |kk| self.free_radius - s.delta - self.x(&s.q, kk));
         let mut r0t = r0.to_vec();
         self.turn(&mut r0t);
-        let kb = self.turned_product(k, &vb);
+        let kb = self.normal_product(k, &active, |kk| vb[self.index(kk, 0)]);
         let mut cols = vec![(0..n).map(|g| -r0t[g] - kb[g]).collect::<Vec<f64>>()];
         let kept = f.slope.as_ref().is_some_and(|sl| sl.active == active);
         if !kept {
-            cols.push(self.turned_product(k, &v1));
+            cols.push(self.normal_product(k, &active, |_| 1.0));
         }
         #[cfg(debug_assertions)]
         let given = cols.clone();
@@ -1550,7 +1588,7 @@ impl NonlinearRoad {
         self.check_solved(k, &active, &given, &cols, &_parts, f.llt.precision());
         if !kept {
             let step: Vec<f64> = (0..n).map(|g| cols[1][g] - v1[g]).collect();
-            let reaction = self.turned_product(k, &step);
+            let reaction = self.normal_rows(k, &step, &active);
             f.slope = Some(Slope {
                 active: active.clone(),
                 step,
@@ -1563,18 +1601,21 @@ impl NonlinearRoad {
             ..
         } = f.slope.as_ref().expect("solved above");
         let base: Vec<f64> = (0..n).map(|g| cols[0][g] + vb[g]).collect();
-        let kbase = self.turned_product(k, &base);
-        // lambda_k(d) = -(r0' + K' dq')_{k0} = -(c0_k + d c1_k).
-        let c0: Vec<f64> = (0..n).map(|g| r0t[g] + kbase[g]).collect();
+        // lambda_k(d) = -(r0' + K' dq')_{k0} = -(c0_k + d c1_k), by candidate.
+        let c0: Vec<f64> = self
+            .normal_rows(k, &base, &active)
+            .into_iter()
+            .enumerate()
+            .map(|(kk, x)| x + r0t[self.index(kk, 0)])
+            .collect();
         let change = match drive {
             Drive::Deflection(d) => d - s.delta,
             Drive::Load(f) => {
                 let (mut a, mut b) = (0.0, 0.0);
                 for (kk, on) in active.iter().enumerate() {
                     if *on {
-                        let g = self.index(kk, 0);
-                        a += c0[g];
-                        b += c1[g];
+                        a += c0[kk];
+                        b += c1[kk];
                     }
                 }
                 -(f + a) / b
@@ -1586,8 +1627,11 @@ impl NonlinearRoad {
             *x += d;
         }
         for (kk, on) in active.iter().enumerate() {
-            let g = self.index(kk, 0);
-            s.lambda[kk] = if *on { -(c0[g] + change * c1[g]) } else { 0.0 };
+            s.lambda[kk] = if *on {
+                -(c0[kk] + change * c1[kk])
+            } else {
+                0.0
+            };
         }
         s.delta += change;
         s.load = s.lambda.iter().sum();
@@ -1987,7 +2031,7 @@ impl NonlinearRoad {
         k: StationMatrix,
         drive: Drive,
     ) -> Result<(Rate, Kept)> {
-        let (m, n) = (self.candidates.len(), self.q0.len());
+        let n = self.q0.len();
         let active = factor.active().to_vec();
         let f = match factor {
             Factor::Reduced(f) => f,
@@ -1999,7 +2043,7 @@ impl NonlinearRoad {
         };
         // d dq' = z1 - v1 with the prescribed normals moving by -1.
         let (_, v1) = self.prescribed(&active, |_| 0.0);
-        let b = self.turned_product(&k, &v1);
+        let b = self.normal_product(&k, &active, |_| 1.0);
         let keep = factored.is_some();
         let (z1, kept) = match self.refined_solve(&f, &k, &b) {
             Some(z) => (z, factored.map(|t| (f, t))),
@@ -2024,17 +2068,12 @@ impl NonlinearRoad {
             }
         };
         let mut slope: Vec<f64> = (0..n).map(|g| z1[g] - v1[g]).collect();
-        let c1 = self.turned_product(&k, &slope);
-        self.unturn(&mut slope);
-        let lambda = (0..m)
-            .map(|kk| {
-                if active[kk] {
-                    -c1[self.index(kk, 0)]
-                } else {
-                    0.0
-                }
-            })
+        let lambda = self
+            .normal_rows(&k, &slope, &active)
+            .into_iter()
+            .map(|c1| -c1)
             .collect();
+        self.unturn(&mut slope);
         let rate = Self::checked_rate(slope, lambda)?;
         Ok((rate, kept.map(|(f, t)| (Factor::Reduced(f), t))))
     }

@@ -73,24 +73,44 @@ impl StationMatrix {
 
     /// `y = K x` on the full grid.
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
-        let (n, nd) = (self.n_xi, self.n_dof);
-        let mut y = vec![0.0; n * nd];
-        for j in 0..n {
-            let yj = &mut y[j * nd..(j + 1) * nd];
-            for (k, block) in self.blocks[j].iter().enumerate() {
-                let jj = (j as i64 + k as i64 - 2).rem_euclid(n as i64) as usize;
-                let xj = &x[jj * nd..(jj + 1) * nd];
-                for (p, y) in yj.iter_mut().enumerate() {
-                    let (lo, row) = block.row(p);
-                    *y += row
-                        .iter()
-                        .zip(&xj[lo..lo + row.len()])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                }
+        let nd = self.n_dof;
+        let mut y = vec![0.0; self.n_xi * nd];
+        for (j, yj) in y.chunks_exact_mut(nd).enumerate() {
+            for (p, y) in yj.iter_mut().enumerate() {
+                *y = self.row_dot(j, p, x);
             }
         }
         y
+    }
+
+    /// Row `p` of station `j` times `x` (full grid): `(K x)` at that row.
+    #[inline]
+    pub fn row_dot(&self, j: usize, p: usize, x: &[f64]) -> f64 {
+        let (n, nd) = (self.n_xi, self.n_dof);
+        let mut sum = 0.0;
+        for (k, block) in self.blocks[j].iter().enumerate() {
+            let jj = (j as i64 + k as i64 - 2).rem_euclid(n as i64) as usize;
+            let (lo, row) = block.row(p);
+            sum += row
+                .iter()
+                .zip(&x[jj * nd + lo..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        }
+        sum
+    }
+
+    /// Adds `a` times row `p` of station `j` into `y` (full grid): for a symmetric
+    /// `K`, `K (a e)` with `e` that unknown's unit vector, from one row.
+    pub fn add_row(&self, j: usize, p: usize, a: f64, y: &mut [f64]) {
+        let (n, nd) = (self.n_xi, self.n_dof);
+        for (k, block) in self.blocks[j].iter().enumerate() {
+            let jj = (j as i64 + k as i64 - 2).rem_euclid(n as i64) as usize;
+            let (lo, row) = block.row(p);
+            for (y, v) in y[jj * nd + lo..].iter_mut().zip(row) {
+                *y += a * v;
+            }
+        }
     }
 
     /// Every nonzero entry as (row, column, value), periodic aliases summed by the
