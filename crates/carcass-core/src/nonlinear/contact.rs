@@ -1302,12 +1302,11 @@ impl NonlinearRoad {
         active: &[bool],
         value: impl Fn(usize) -> f64,
     ) -> Vec<f64> {
-        let nd = self.mesh.n_dof();
         let mut y = vec![0.0; self.q0.len()];
         for (kk, _) in active.iter().enumerate().filter(|(_, on)| **on) {
-            let (j, b, v) = (self.candidates[kk].j, self.index(kk, 0) % nd, value(kk));
+            let (cand, v) = (&self.candidates[kk], value(kk));
             for (c, a) in self.rows[kk].iter().enumerate() {
-                k.add_row(j, b + c, v * a, &mut y);
+                k.add_row(cand.j, dof(cand.i, c), v * a, &mut y);
             }
         }
         self.turn(&mut y);
@@ -1318,7 +1317,6 @@ impl NonlinearRoad {
     /// at an inactive one): a prescribed unknown's reaction to `w'`, from the
     /// tangent's rows at those nodes alone.
     fn normal_rows(&self, k: &StationMatrix, w: &[f64], active: &[bool]) -> Vec<f64> {
-        let nd = self.mesh.n_dof();
         let mut x = w.to_vec();
         self.unturn(&mut x);
         active
@@ -1326,9 +1324,9 @@ impl NonlinearRoad {
             .enumerate()
             .map(|(kk, on)| match on {
                 true => {
-                    let (j, b) = (self.candidates[kk].j, self.index(kk, 0) % nd);
+                    let cand = &self.candidates[kk];
                     (0..3)
-                        .map(|c| self.rows[kk][c] * k.row_dot(j, b + c, &x))
+                        .map(|c| self.rows[kk][c] * k.row_dot(cand.j, dof(cand.i, c), &x))
                         .sum()
                 }
                 false => 0.0,
