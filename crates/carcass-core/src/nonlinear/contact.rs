@@ -102,7 +102,7 @@ use crate::solve::ordering::{self, Cholesky, Precision};
 use crate::solve::{fixed_dofs, rigid};
 use crate::tire::{Loads, Tire};
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat, Triplet};
+use faer::sparse::{Pair, SparseColMat, SparseColMatRef, SymbolicSparseColMat, Triplet};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 use std::sync::{Arc, OnceLock};
@@ -428,7 +428,9 @@ pub enum LinearSolver {
 /// entry goes in it.
 struct ReducedPattern {
     symbolic: SymbolicSparseColMat<usize>,
-    order: Argsort<usize>,
+    /// Where each entry, in the order they are visited, goes among the matrix's
+    /// values (column by column): periodic aliases of one entry go to one place.
+    slots: Vec<usize>,
     len: usize,
 }
 
@@ -936,23 +938,17 @@ impl NonlinearRoad {
         let mut tangent = ev.tangent;
         let mut pressure = None;
         if self.loads.pressure != 0.0 {
-            let (mut fp, kp) = field::pressure(&self.mesh, q, want_tangent);
+            let mut fp = field::pressure_into(&self.mesh, q, self.loads.pressure, tangent.as_mut());
             for (e, f) in ext.iter_mut().zip(fp.iter_mut()) {
                 *f *= self.loads.pressure;
                 *e += *f;
             }
-            if let (Some(t), Some(kp)) = (tangent.as_mut(), kp) {
-                add_scaled(t, self.loads.pressure, &kp);
-            }
             pressure = Some(fp);
         }
         if let Some(spin) = &self.loads.spin {
-            let (fs, ks) = field::spin(&self.mesh, q, spin);
+            let fs = field::spin(&self.mesh, q, spin, tangent.as_mut());
             for (e, f) in ext.iter_mut().zip(&fs) {
                 *e += f;
-            }
-            if let Some(t) = tangent.as_mut() {
-                add_scaled(t, 1.0, &ks);
             }
         }
         Forces {
@@ -1144,14 +1140,29 @@ impl NonlinearRoad {
 
     /// Factorizes the Newton system at tangent `k` for `active`: reduced by
     /// Cholesky, or the saddle point by LU (asked for, or where the tangent is not
-    /// positive definite).
-    fn factor(&self, k: &StationMatrix, active: &[bool], drive: Drive) -> Result<Factor> {
+    /// positive definite). `spare` is a factorization no longer needed: a
+    /// Cholesky factor is made in its memory ([`Cholesky::reusing`]), and it is
+    /// freed before an LU.
+    fn factor(
+        &self,
+        k: &StationMatrix,
+        active: &[bool],
+        drive: Drive,
+        spare: Option<Factor>,
+    ) -> Result<Factor> {
+        // Only a Cholesky factor's memory is used again; the rest goes now.
+        let mut room = match spare {
+            Some(Factor::Reduced(f)) => Some(f.llt),
+            _ => None,
+        };
         if self.solver == LinearSolver::Reduced {
             // The reduced matrix goes before an LU is made in its place.
             let llt = {
-                let mat = self.reduced_matrix(k, active)?;
+                let pattern = self.reduced_pattern.as_ref().expect("built with the road");
+                let values = self.reduced_values(k, active);
+                let mat = SparseColMatRef::new(pattern.symbolic.as_ref(), &values);
                 let symbolic = self.symbolic_llt.as_ref().expect("built with the road");
-                Cholesky::new(symbolic, mat.as_ref(), FACTOR_PRECISION)?
+                Cholesky::reusing(symbolic, mat, FACTOR_PRECISION, room.take())?
             };
             if let Some(llt) = llt {
                 return Ok(Factor::Reduced(ReducedFactor {
@@ -1163,6 +1174,7 @@ impl NonlinearRoad {
                 }));
             }
         }
+        drop(room);
         let (lu, symbolic) = self.saddle_lu(k, active, drive)?;
         Ok(Factor::SaddlePoint {
             lu,
@@ -1174,21 +1186,20 @@ impl NonlinearRoad {
     /// The tangent with each candidate's unknowns turned into global components
     /// (`M K M^T` on its blocks, `M = R_j B_i`), an active candidate's normal
     /// unknown and the supports' unknowns decoupled to an identity row, lower
-    /// triangle only. Every entry of the pattern is kept, zero or not, so the
-    /// pattern (and its order of values) is computed once, with the road.
-    fn reduced_matrix(
-        &self,
-        k: &StationMatrix,
-        active: &[bool],
-    ) -> Result<SparseColMat<usize, f64>> {
+    /// triangle only, as the values of the road's pattern column by column. Every
+    /// entry of the pattern is kept, zero or not, so the pattern (and where each
+    /// visited entry goes in it) is computed once, with the road.
+    fn reduced_values(&self, k: &StationMatrix, active: &[bool]) -> Vec<f64> {
         let pattern = self.reduced_pattern.as_ref().expect("built with the road");
-        let mut values = Vec::with_capacity(pattern.len);
-        self.reduced_entries(k, active, |_, _, v| values.push(v));
-        SparseColMat::new_from_argsort(pattern.symbolic.clone(), &pattern.order, &values)
-            .map_err(|e| CoreError::Factorization(format!("{e:?}")))
+        let mut values = vec![0.0; pattern.symbolic.row_idx().len()];
+        let mut slots = pattern.slots.iter();
+        self.reduced_entries(k, active, |_, _, v| {
+            values[*slots.next().expect("the pattern's entries")] += v;
+        });
+        values
     }
 
-    /// The pattern of [`reduced_matrix`](Self::reduced_matrix), from the entries
+    /// The pattern of [`reduced_values`](Self::reduced_values), from the entries
     /// it visits.
     fn pattern(&self, k: &StationMatrix) -> Result<ReducedPattern> {
         let mut indices = Vec::new();
@@ -1196,11 +1207,23 @@ impl NonlinearRoad {
             indices.push(Pair::new(row, col))
         });
         let n = self.q0.len();
-        let (symbolic, order) = SymbolicSparseColMat::try_new_from_indices(n, n, &indices)
+        let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(n, n, &indices)
             .map_err(|e| CoreError::Factorization(format!("{e:?}")))?;
+        // Each column's row indices are sorted and distinct.
+        let (col_ptr, row_idx) = (symbolic.col_ptr(), symbolic.row_idx());
+        let slots = indices
+            .iter()
+            .map(|e| {
+                let (start, end) = (col_ptr[e.col], col_ptr[e.col + 1]);
+                start
+                    + row_idx[start..end]
+                        .binary_search(&e.row)
+                        .expect("an entry of the pattern")
+            })
+            .collect();
         Ok(ReducedPattern {
             symbolic,
-            order,
+            slots,
             len: indices.len(),
         })
     }
@@ -1878,10 +1901,10 @@ impl NonlinearRoad {
                     Some(k) => k,
                     None => self.forces(&s.q, true).tangent.expect("tangent asked"),
                 };
-                // The old factorization goes first: two at once would double the
-                // peak memory of a solve.
-                drop(current.take());
-                let factor = self.factor(&k, &next, drive)?;
+                // The old factorization makes room for the new one: two at once
+                // would double the peak memory of a solve.
+                let spare = current.take().map(|(f, _)| f);
+                let factor = self.factor(&k, &next, drive, spare)?;
                 current = Some((factor, k));
             }
             active = next;
@@ -2046,8 +2069,8 @@ impl NonlinearRoad {
         let (z1, kept) = match self.refined_solve(&f, &k, &b) {
             Some(z) => (z, factored.map(|t| (f, t))),
             None => {
-                drop((f, factored));
-                match self.factor(&k, &active, drive)? {
+                drop(factored);
+                match self.factor(&k, &active, drive, Some(Factor::Reduced(f)))? {
                     // Refined on `k`: the factorization may be approximate
                     // ([`FACTOR_PRECISION`]).
                     Factor::Reduced(fresh) => match self.refined_solve(&fresh, &k, &b) {
@@ -2259,21 +2282,4 @@ struct Forces {
     tangent: Option<StationMatrix>,
     /// Largest |Green-Lagrange membrane strain|.
     max_strain: f64,
-}
-
-/// `dst += a src`, band by band (both on the same stations and bands).
-fn add_scaled(dst: &mut StationMatrix, a: f64, src: &StationMatrix) {
-    for (bd, bs) in dst.blocks.iter_mut().zip(&src.blocks) {
-        for (d, s) in bd.iter_mut().zip(bs) {
-            for p in 0..s.n {
-                let (lo, hi) = s.row_range(p);
-                for c in lo..=hi {
-                    let v = s.get(p, c);
-                    if v != 0.0 {
-                        d.add(p, c, a * v);
-                    }
-                }
-            }
-        }
-    }
 }

@@ -936,6 +936,21 @@ impl Geometric {
 /// position there are made once per node and offset, not once per cell.
 pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option<StationMatrix>) {
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
+    let mut tangent = want_tangent.then(|| StationMatrix::zeros(n_xi, nd));
+    let f = pressure_into(mesh, q, 1.0, tangent.as_mut());
+    (f, tangent)
+}
+
+/// [`pressure`]'s forces per unit pressure, with `-df/dq` at `pressure` added into
+/// `tangent` where one is given: a Newton step's tangent takes the load stiffness
+/// in place, without a second full-grid matrix.
+pub fn pressure_into(
+    mesh: &Mesh,
+    q: &[f64],
+    pressure: f64,
+    mut tangent: Option<&mut StationMatrix>,
+) -> Vec<f64> {
+    let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
     let n_phi = mesh.grid.n_phi;
     let scale = volume_scale(mesh);
     let h = mesh.circ.dxi;
@@ -954,7 +969,6 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
             .collect()
     });
     let mut f = vec![0.0; n_xi * nd];
-    let mut tangent = want_tangent.then(|| StationMatrix::zeros(n_xi, nd));
     for j in 0..n_xi {
         for m in 0..n_phi - 1 {
             let verts = [(m, 0usize), (m + 1, 0), (m + 1, 1), (m, 1)];
@@ -975,7 +989,7 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
                 for (k, &(nk, ok)) in verts.iter().enumerate() {
                     let jk = (j + ok) % n_xi;
                     for (l, &(nl, ol)) in verts.iter().enumerate() {
-                        let b = maps_t[ok][nk] * jac[k][l] * maps[ol][nl] * -scale;
+                        let b = maps_t[ok][nk] * jac[k][l] * maps[ol][nl] * (-scale * pressure);
                         // The block's three rows, each three contiguous entries of
                         // the band's storage.
                         let band = &mut t.blocks[jk][ol + 2 - ok];
@@ -993,16 +1007,21 @@ pub fn pressure(mesh: &Mesh, q: &[f64], want_tangent: bool) -> (Vec<f64>, Option
             }
         }
     }
-    (f, tangent)
+    f
 }
 
 /// Centrifugal forces of `spin` on the deformed radius, and their stiffness
-/// `-df/dq` (each node's tributary area, as the energy weights it).
-pub fn spin(mesh: &Mesh, q: &[f64], spin: &Spin) -> (Vec<f64>, StationMatrix) {
+/// `-df/dq` (each node's tributary area, as the energy weights it) added into
+/// `tangent` where one is given.
+pub fn spin(
+    mesh: &Mesh,
+    q: &[f64],
+    spin: &Spin,
+    mut tangent: Option<&mut StationMatrix>,
+) -> Vec<f64> {
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
     let density = spin.areal_mass * spin.omega * spin.omega;
     let mut f = vec![0.0; n_xi * nd];
-    let mut t = StationMatrix::zeros(n_xi, nd);
     let radial = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
     for j in 0..n_xi {
         for (i, node) in mesh.nodes.iter().enumerate() {
@@ -1015,6 +1034,11 @@ pub fn spin(mesh: &Mesh, q: &[f64], spin: &Spin) -> (Vec<f64>, StationMatrix) {
             let s = b.transpose() * radial * b * (-density * area);
             for r in 0..3 {
                 f[k + r] += g[r];
+            }
+            let Some(t) = tangent.as_mut() else {
+                continue;
+            };
+            for r in 0..3 {
                 for c in 0..3 {
                     if s[(r, c)] != 0.0 {
                         t.add(j, 0, dof(i, r), dof(i, c), s[(r, c)]);
@@ -1023,5 +1047,5 @@ pub fn spin(mesh: &Mesh, q: &[f64], spin: &Spin) -> (Vec<f64>, StationMatrix) {
             }
         }
     }
-    (f, t)
+    f
 }

@@ -268,9 +268,32 @@ impl Cholesky {
         matrix: SparseColMatRef<'_, usize, f64>,
         precision: Precision,
     ) -> Result<Option<Self>> {
+        Self::reusing(symbolic, matrix, precision, None)
+    }
+
+    /// [`Cholesky::new`] in the room of `spare`, a factorization no longer needed:
+    /// its numeric factor's memory, already mapped, holds the new one where the
+    /// precisions agree, instead of as many bytes mapped and faulted in afresh
+    /// (and `spare` is freed first where they do not).
+    pub fn reusing(
+        symbolic: &Arc<SymbolicCholesky<usize>>,
+        matrix: SparseColMatRef<'_, usize, f64>,
+        precision: Precision,
+        spare: Option<Cholesky>,
+    ) -> Result<Option<Self>> {
+        let (mut double, mut single) = (None, None);
+        match spare.map(|c| c.values) {
+            Some(Values::Double(v)) => double = Some(v),
+            Some(Values::Single { values, .. }) => single = Some(values),
+            None => {}
+        }
         let values = match precision {
-            Precision::Double => factorize(symbolic, matrix)?.map(Values::Double),
+            Precision::Double => {
+                drop(single);
+                factorize(symbolic, matrix, double)?.map(Values::Double)
+            }
             Precision::Single => {
+                drop(double);
                 let n = matrix.ncols();
                 let mut scale = vec![0.0; n];
                 for (c, d) in scale.iter_mut().enumerate() {
@@ -294,8 +317,9 @@ impl Cholesky {
                         scaled.push(x);
                     }
                 }
-                let single = SparseColMatRef::new(matrix.symbolic(), &scaled);
-                factorize(symbolic, single)?.map(|values| Values::Single { values, scale })
+                let scaled_matrix = SparseColMatRef::new(matrix.symbolic(), &scaled);
+                factorize(symbolic, scaled_matrix, single)?
+                    .map(|values| Values::Single { values, scale })
             }
         };
         Ok(values.map(|values| Self {
@@ -340,13 +364,15 @@ impl Cholesky {
     }
 }
 
-/// The numeric factor of `matrix` on `symbolic`, `None` where it is not
-/// numerically positive definite.
+/// The numeric factor of `matrix` on `symbolic`, in `room` where one is given,
+/// `None` where it is not numerically positive definite.
 fn factorize<T: faer::traits::ComplexField>(
     symbolic: &SymbolicCholesky<usize>,
     matrix: SparseColMatRef<'_, usize, T>,
+    room: Option<Vec<T>>,
 ) -> Result<Option<Vec<T>>> {
-    let mut values = Vec::new();
+    let mut values = room.unwrap_or_default();
+    values.clear();
     values
         .try_reserve_exact(symbolic.len_val())
         .map_err(|_| CoreError::Factorization("out of memory for the Cholesky factor".into()))?;
