@@ -297,6 +297,40 @@ fn the_pressure_tangent_is_symmetric_where_the_beads_are_held() {
     assert!(max_abs(f) > 0.0);
 }
 
+/// The pressure's load stiffness added in place into a tangent
+/// (`field::pressure_into`, what a Newton step of the road takes) is the unit
+/// pressure's times the pressure: added into the shell's own tangent at a wavy
+/// state it leaves that tangent plus `p` times the unit one, to round-off, and its
+/// forces are the unit pressure's.
+#[test]
+fn the_pressure_stiffness_added_in_place_is_the_unit_ones_scaled() {
+    let tire = section("\"hinged\"", "\"clamped\"");
+    let mesh = Mesh::new(&tire, Grid::new(7, 6, "g").unwrap()).unwrap();
+    let q = wavy(&mesh, 0.05);
+    let p = 95.0;
+    let (unit_f, unit_k) = field::pressure(&mesh, &q, true);
+    let unit = dense(&unit_k.unwrap());
+    let mut t = field::evaluate(&mesh, &q, true).tangent.unwrap();
+    let shell = dense(&t);
+    let f = field::pressure_into(&mesh, &q, p, Some(&mut t));
+    assert_eq!(f, unit_f);
+    let sum = dense(&t);
+    let scale = max_abs(shell.iter().chain(&unit).flatten().copied());
+    // The load stiffness stands well above the tolerance below, so a dropped or
+    // unscaled one shows.
+    let load = p * max_abs(unit.iter().flatten().copied());
+    assert!(load > 1e-6 * scale, "load stiffness {load:e} of {scale:e}");
+    for (r, row) in sum.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            let want = shell[r][c] + p * unit[r][c];
+            assert!(
+                (v - want).abs() < 1e-12 * scale,
+                "K[{r}][{c}]: {v} against {want}"
+            );
+        }
+    }
+}
+
 /// Exact nonlinear inflation of a sphere (docs/references.md: uniform
 /// stretch with the membrane stiffness on the Green-Lagrange strain,
 /// `C (1 + nu) (lambda^2 - 1) = p R lambda`): a spherical zone R = 10 from 30 to 150

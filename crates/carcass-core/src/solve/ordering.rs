@@ -502,6 +502,62 @@ mod tests {
         assert!(err < 1e-12, "largest error {err:e}");
     }
 
+    /// A factor made in the memory of another (`Cholesky::reusing`, a factor of a
+    /// matrix of the same pattern with other values, in either precision) is the
+    /// factor made afresh, to the bit: nothing of the spare's values is left in it.
+    #[test]
+    fn a_factor_made_in_a_spares_memory_is_the_one_made_afresh() {
+        let (n_phi, n_xi) = (11, 24);
+        let nd = 3 * n_phi + 2;
+        let a = grid_matrix(n_phi, n_xi);
+        let n = a.nrows();
+        // The same pattern, other values (still diagonally dominant).
+        let b = {
+            let mut t = Vec::new();
+            for col in 0..n {
+                for (row, v) in a.row_idx_of_col(col).zip(a.val_of_col(col)) {
+                    let w = if row == col { 1.3 * v } else { -0.6 * v };
+                    t.push(Triplet::new(row, col, w));
+                }
+            }
+            SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+        };
+        let symbolic = symbolic_cholesky(a.symbolic(), n_phi, n_xi, nd).unwrap();
+        let rhs = faer::Mat::from_fn(n, 1, |g, _| ((g * 37) % 101) as f64 / 50.0 - 1.0);
+        let solved = |llt: &Cholesky| {
+            let mut x = rhs.clone();
+            llt.solve_in_place(x.as_mut());
+            (0..n).map(|g| x[(g, 0)]).collect::<Vec<f64>>()
+        };
+        for spare in [Precision::Double, Precision::Single] {
+            for precision in [Precision::Double, Precision::Single] {
+                let old = Cholesky::new(&symbolic, a.as_ref(), spare)
+                    .unwrap()
+                    .unwrap();
+                let before = solved(&old);
+                let fresh = Cholesky::new(&symbolic, b.as_ref(), precision)
+                    .unwrap()
+                    .unwrap();
+                let reused = Cholesky::reusing(&symbolic, b.as_ref(), precision, Some(old))
+                    .unwrap()
+                    .unwrap();
+                assert_eq!(reused.precision(), precision);
+                assert_eq!(reused.bytes(), fresh.bytes());
+                let (x, y) = (solved(&reused), solved(&fresh));
+                assert!(
+                    x == y,
+                    "{spare:?} spare, {precision:?} factor: solutions differ"
+                );
+                // The two matrices' solutions differ, so a stale factor would show.
+                let size = before.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                assert!(x
+                    .iter()
+                    .zip(&before)
+                    .any(|(u, v)| (u - v).abs() > 0.1 * size));
+            }
+        }
+    }
+
     /// In single precision the factor of the matrix scaled to a unit diagonal
     /// solves to single-precision round-off, and iterative refinement in double
     /// precision (Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed.,
