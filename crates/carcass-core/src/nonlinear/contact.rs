@@ -431,7 +431,6 @@ struct ReducedPattern {
     /// Where each entry, in the order they are visited, goes among the matrix's
     /// values (column by column): periodic aliases of one entry go to one place.
     slots: Vec<usize>,
-    len: usize,
 }
 
 /// A factorized Newton system.
@@ -800,7 +799,7 @@ impl NonlinearRoad {
         let mesh = usize::try_from(self.mesh.grid.mesh_bytes()).unwrap_or(usize::MAX);
         let words = std::mem::size_of::<usize>();
         let pattern = self.reduced_pattern.as_ref().map_or(0, |p| {
-            (p.len + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * words
+            (p.slots.len() + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * words
         });
         let llt = self.symbolic_llt.as_ref().map_or(0, |c| {
             let perm = c.perm().map_or(0, |_| 2 * c.nrows());
@@ -1221,11 +1220,7 @@ impl NonlinearRoad {
                         .expect("an entry of the pattern")
             })
             .collect();
-        Ok(ReducedPattern {
-            symbolic,
-            slots,
-            len: indices.len(),
-        })
+        Ok(ReducedPattern { symbolic, slots })
     }
 
     /// Visits every entry of the reduced matrix as (row, column, value), in an
