@@ -4,6 +4,11 @@ use clap::{Parser, Subcommand};
 use std::io::Write as _;
 use std::process::ExitCode;
 
+/// The system allocator, its large blocks in transparent huge pages where the
+/// server or a job's worker has tuned the heap (`service::heap`).
+#[global_allocator]
+static ALLOCATOR: carcass::service::heap::HugePages = carcass::service::heap::HugePages;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "carcass",
