@@ -177,6 +177,8 @@ pub struct NonlinearRoad {
     /// The nonlinear inflated state the road load starts from.
     pub inflation: NonlinearInflation,
     pub mesh: Mesh,
+    /// The evaluation plan of `mesh`, made once for every Newton step.
+    plan: field::Plan,
     pub candidates: Vec<Candidate>,
     /// Largest x of the inflated contact surface: the free inflated radius.
     pub free_radius: f64,
@@ -673,6 +675,7 @@ impl NonlinearRoad {
             tread_offset,
             max_deflection,
             inflation,
+            plan: field::Plan::of(&mesh),
             mesh,
             candidates,
             free_radius,
@@ -768,8 +771,8 @@ impl NonlinearRoad {
 
     /// Bytes held, for cache budgets, counted from what the road keeps: the table
     /// of settled states with their rates, the inflated state and the nonlinear
-    /// inflation's answer, the mesh (its bound, `Grid::mesh_bytes`, as a system's),
-    /// the candidates with their rows and frames, the reduced matrix's pattern and
+    /// inflation's answer, the mesh (its bound, `Grid::mesh_bytes`, as a system's)
+    /// and its evaluation plan ([`field::Plan::bytes`]), the candidates with their rows and frames, the reduced matrix's pattern and
     /// the order of its entries, the symbolic Cholesky (the index vectors faer
     /// exposes, and its row structure bounded by them) and the symbolic LU once the
     /// saddle-point LU was needed ([`SymbolicLu::bytes`]). No numeric factor is
@@ -796,7 +799,8 @@ impl NonlinearRoad {
             + spectrum(&self.inflation.solution.displacements)
             + spectrum(&self.inflation.solution.reactions)
             + spectrum(&self.inflation.solution.fields);
-        let mesh = usize::try_from(self.mesh.grid.mesh_bytes()).unwrap_or(usize::MAX);
+        let mesh =
+            usize::try_from(self.mesh.grid.mesh_bytes()).unwrap_or(usize::MAX) + self.plan.bytes();
         let words = std::mem::size_of::<usize>();
         let pattern = self.reduced_pattern.as_ref().map_or(0, |p| {
             (p.slots.len() + p.symbolic.row_idx().len() + p.symbolic.col_ptr().len()) * words
@@ -932,7 +936,7 @@ impl NonlinearRoad {
     /// radius, dead rings), the residual `dW/dq - f`, on request the tangent, and the
     /// largest membrane strain.
     fn forces(&self, q: &[f64], want_tangent: bool) -> Forces {
-        let ev = field::evaluate(&self.mesh, q, want_tangent);
+        let ev = field::evaluate_with(&self.mesh, &self.plan, q, want_tangent);
         let mut ext = self.edges.clone();
         let mut tangent = ev.tangent;
         let mut pressure = None;

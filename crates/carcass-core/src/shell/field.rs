@@ -364,14 +364,58 @@ impl Group {
     }
 }
 
-/// What an evaluation needs that is the same at every station: the structure of
-/// every location and corner, and so of every local product, with no zeros in it.
-struct Plan {
+/// What an evaluation needs that is the same at every station and every state: the
+/// structure of every location and corner, and so of every local product, with no
+/// zeros in it. Made by [`evaluate`] for each call, or once by a caller that
+/// evaluates one mesh many times ([`evaluate_with`]).
+pub struct Plan {
     columns: Vec<Columns>,
     groups: Vec<Group>,
 }
 
 impl Plan {
+    /// The plan of `mesh`'s scheme.
+    pub fn of(mesh: &Mesh) -> Self {
+        Self::new(&mesh.scheme, mesh.n_dof())
+    }
+
+    /// Bytes held, counted from every vector's capacity.
+    pub fn bytes(&self) -> usize {
+        fn held<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let scatter = |s: &Scatter| held(&s.runs) + held(&s.entries);
+        let columns: usize = self
+            .columns
+            .iter()
+            .map(|c| {
+                held(&c.unknowns)
+                    + held(&c.l)
+                    + held(&c.entries)
+                    + held(&c.starts)
+                    + scatter(&c.scatter)
+            })
+            .sum();
+        let groups: usize = self
+            .groups
+            .iter()
+            .map(|g| {
+                held(&g.unknowns)
+                    + held(&g.corners)
+                    + g.corners.iter().map(|c| held(&c.stiffness)).sum::<usize>()
+                    + held(&g.strains)
+                    + g.strains
+                        .iter()
+                        .map(|s| held(&s.columns) + held(&s.coupled))
+                        .sum::<usize>()
+                    + held(&g.touching)
+                    + held(&g.touching_starts)
+                    + scatter(&g.scatter)
+            })
+            .sum();
+        std::mem::size_of::<Self>() + held(&self.columns) + held(&self.groups) + columns + groups
+    }
+
     fn new(scheme: &Scheme, n_dof: usize) -> Self {
         let probe = Band::zeros(n_dof, HALF_BANDWIDTH);
         let columns: Vec<Columns> = (0..scheme.locations.len())
@@ -571,10 +615,27 @@ pub fn evaluate(mesh: &Mesh, q: &[f64], want_tangent: bool) -> FieldEvaluation {
 /// stations and of the station on either side (the next part's first, the previous
 /// part's last), kept apart and added in when the parts are joined.
 pub fn evaluate_split(mesh: &Mesh, q: &[f64], want_tangent: bool, parts: usize) -> FieldEvaluation {
+    evaluate_planned(mesh, &Plan::of(mesh), q, want_tangent, parts)
+}
+
+/// [`evaluate`] on `plan`, the plan of `mesh` made once ([`Plan::of`]): what a
+/// Newton loop over one mesh calls, whose residual-only evaluations would otherwise
+/// spend about a tenth of their time making it again.
+pub fn evaluate_with(mesh: &Mesh, plan: &Plan, q: &[f64], want_tangent: bool) -> FieldEvaluation {
+    evaluate_planned(mesh, plan, q, want_tangent, 1)
+}
+
+fn evaluate_planned(
+    mesh: &Mesh,
+    plan: &Plan,
+    q: &[f64],
+    want_tangent: bool,
+    parts: usize,
+) -> FieldEvaluation {
     let scheme = &mesh.scheme;
     let (n_xi, nd) = (mesh.grid.n_xi, mesh.n_dof());
     let n_loc = scheme.locations.len();
-    let plan = Plan::new(scheme, nd);
+    assert_eq!(plan.columns.len(), n_loc, "a plan of another mesh");
     let parts = (parts.min(n_xi / 2)).max(1);
     let ranges: Vec<Range<usize>> = (0..parts)
         .map(|k| k * n_xi / parts..(k + 1) * n_xi / parts)
@@ -599,7 +660,7 @@ pub fn evaluate_split(mesh: &Mesh, q: &[f64], want_tangent: bool, parts: usize) 
         for (k, j) in range.enumerate() {
             max = max.max(strain_station(
                 mesh,
-                &plan,
+                plan,
                 q,
                 j,
                 &mut out[k * n_loc..(k + 1) * n_loc],
@@ -611,7 +672,7 @@ pub fn evaluate_split(mesh: &Mesh, q: &[f64], want_tangent: bool, parts: usize) 
     .fold(0.0, f64::max);
     // Sweep 2: corners.
     let corner_parts = each(ranges.clone(), |range| {
-        corner_part(mesh, &plan, &strained, range, want_tangent)
+        corner_part(mesh, plan, &strained, range, want_tangent)
     });
     let energy: f64 = corner_parts.iter().map(|p| p.energy).sum();
     let sigma = fold(
@@ -626,7 +687,7 @@ pub fn evaluate_split(mesh: &Mesh, q: &[f64], want_tangent: bool, parts: usize) 
         .zip(corner_parts.into_iter().map(|p| p.tangent))
         .collect();
     let done = each(items, |(range, tangent)| {
-        location_part(mesh, &plan, q, &strained, &sigma, range, tangent)
+        location_part(mesh, plan, q, &strained, &sigma, range, tangent)
     });
     let internal = fold(n_xi, nd, ranges.iter().zip(done.iter().map(|d| &d.0)));
     let tangent = want_tangent.then(|| {
