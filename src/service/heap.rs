@@ -25,9 +25,9 @@
 //! 180), the reduced matrix (13 MB) and the Cholesky factor (50 MB) afresh, each
 //! mapped on its own and so faulted in 4 KiB by 4 KiB; with the advice the road's
 //! page faults fell to a quarter and its system time to half (README,
-//! "Performance"). A command that leaves glibc's
-//! threshold to rise (`carcass load`) gets its large blocks again from the heap,
-//! already faulted in, and is left as it is.
+//! "Performance"). A command that leaves glibc's threshold to rise (`carcass
+//! load`) gets its large blocks again from the heap, already faulted in, and is left
+//! as it is.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -79,8 +79,8 @@ unsafe impl GlobalAlloc for HugePages {
 }
 
 /// Advises the whole huge pages inside the block at `p` of `size` bytes, where it
-/// is [`HUGE_BLOCK`] or more and [`tune`] has run. The advice is a hint: where the kernel refuses it the
-/// block is served in base pages, as without it.
+/// is [`HUGE_BLOCK`] or more and [`tune`] has run. The advice is a hint: where the
+/// kernel refuses it the block is served in base pages, as without it.
 fn advise(p: *mut u8, size: usize) {
     #[cfg(target_os = "linux")]
     if !p.is_null() && size >= HUGE_BLOCK && ADVISE.load(Ordering::Relaxed) {
