@@ -74,6 +74,12 @@ pub enum Loading {
     General,
 }
 
+/// Bytes a built vector holds, its capacity's: what a value's weight counts where
+/// it is measured rather than bounded.
+pub(crate) fn held<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
+
 /// A product of counts, saturating.
 fn product(factors: &[u64]) -> u64 {
     factors

@@ -773,15 +773,13 @@ impl NonlinearRoad {
     /// of settled states with their rates, the inflated state and the nonlinear
     /// inflation's answer, the mesh (its bound, `Grid::mesh_bytes`, as a system's)
     /// and its evaluation plan ([`field::Plan::bytes`]), the candidates with their
-    /// rows and frames, the reduced matrix's pattern and the order of its entries,
-    /// the symbolic Cholesky (the index vectors faer exposes, and its row structure
-    /// bounded by them) and the symbolic LU once the saddle-point LU was needed
-    /// ([`SymbolicLu::bytes`]). No numeric factor is kept: each Newton step
-    /// factorizes afresh.
+    /// rows and frames, the reduced matrix's pattern and where each visited entry
+    /// goes in it, the symbolic Cholesky (the index vectors faer exposes, and its
+    /// row structure bounded by them) and the symbolic LU once the saddle-point LU
+    /// was needed ([`SymbolicLu::bytes`]). No numeric factor is kept: each Newton
+    /// step factorizes afresh.
     pub fn bytes(&self) -> usize {
-        fn held<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
+        use crate::grid::memory::held;
         let spectrum =
             |s: &crate::spectrum::Spectrum| s.harmonics.values().map(held).sum::<usize>();
         let table: usize = self

@@ -381,9 +381,7 @@ impl Plan {
 
     /// Bytes held, counted from every vector's capacity.
     pub fn bytes(&self) -> usize {
-        fn held<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
-        }
+        use crate::grid::memory::held;
         let scatter = |s: &Scatter| held(&s.runs) + held(&s.entries);
         let columns: usize = self
             .columns
